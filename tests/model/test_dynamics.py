@@ -31,8 +31,36 @@ def test_planar_2r_closed_form_textbook():
     c1, c12 = sp.cos(q[0]), sp.cos(q[0] + q[1])
     expected_g = sp.Matrix([g0 * (m1 * d1 + m2 * l1) * c1 + g0 * m2 * d2 * c12, g0 * m2 * d2 * c12])
     assert (sp.Matrix(eom.g) - expected_g).applyfunc(sp.expand) == sp.zeros(2, 1)
-    # textbook-compact: no entry of M has more than a handful of operations
-    assert sp.count_ops(eom.M[0, 1]) <= 8
+    # textbook-compact: grouped link by link as I_i + m_i (...), as in the textbook
+    assert eom.M[0, 1] == I2 + d2 * m2 * (d2 + l1 * c2)
+    assert eom.M[0, 0] == I1 + I2 + d1**2 * m1 + m2 * (d2**2 + 2 * d2 * l1 * c2 + l1**2)
+
+
+@pytest.mark.parametrize("method", ["Kane", "Lagrange"])
+def test_inertia_matrix_no_larger_than_sympy_mechanics_simplified(method):
+    """ops(M) of the planar 2R against sympy.physics.mechanics followed by trigsimp (the
+    speed issue's compactness target), both counted on plain symbols."""
+    from armkit.bench.dynamics import mechanics_anchor
+
+    eom = derive_dynamics(planar_chain([PlanarLink("R", *sp.symbols(f"l{i} d{i} m{i} I{i}",
+                                                                     positive=True))
+                                        for i in (1, 2)]))
+    ours = sp.count_ops(eom.M)
+    _, theirs = mechanics_anchor(2, method)
+    assert ours <= theirs == 29
+
+
+def test_anchor_counts_dynamic_symbols_as_plain_symbols():
+    import sympy.physics.mechanics as me
+
+    from armkit.bench.dynamics import as_plain_symbols
+
+    q1, q2 = me.dynamicsymbols("q1 q2")
+    entry = m2 * (d2**2 + 2 * d2 * l1 * sp.cos(q2)) + sp.sin(q1 + q2)
+    assert sp.count_ops(entry) == 13  # each q(t) counted as one more operation
+    assert sp.count_ops(as_plain_symbols(entry)) == 10
+    assert as_plain_symbols(entry).free_symbols == {m2, d2, l1, sp.Symbol("q1", real=True),
+                                                    sp.Symbol("q2", real=True)}
 
 
 def test_christoffel_factorization_reproduces_c_and_skew():

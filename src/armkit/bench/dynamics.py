@@ -148,7 +148,17 @@ def mechanics_anchor(n: int, method: str) -> tuple[float, int]:
         lagrange.form_lagranges_equations()
         M, forcing = lagrange.mass_matrix, lagrange.forcing
     M, forcing = M.applyfunc(sp.trigsimp), forcing.applyfunc(sp.trigsimp)
-    return time.perf_counter() - start, int(sp.count_ops(M))
+    seconds = time.perf_counter() - start
+    return seconds, int(sp.count_ops(as_plain_symbols(M)))
+
+
+def as_plain_symbols(expr):
+    """``expr`` with every dynamic symbol ``q1(t)`` replaced by a plain symbol ``q1``, so
+    that ``count_ops`` counts ``cos(q1(t))`` as one operation, as it does armkit's
+    ``cos(q1)`` (counted as is, each ``q1(t)`` would add one operation to the anchor).
+    """
+    applied = expr.atoms(sp.core.function.AppliedUndef)
+    return expr.xreplace({f: sp.Symbol(f.func.__name__, real=True) for f in applied})
 
 
 def _run_limited(function, args, limit: float):
@@ -272,8 +282,12 @@ def numeric_puma(quick: bool) -> list[dict]:
     setup_s = time.perf_counter() - start
     rows = []
     backend = f"{M_fn.backend}, {M_fn.operations} ops after CSE"
+    M_fn(Q), u_fn(Q, V, A)  # one untimed call each, as for the anchors below
     ours_M = best_of(lambda: M_fn(Q))
     ours_u = best_of(lambda: u_fn(Q, V, A))
+    reused = np.empty((batch, 6, 6))
+    M_fn(Q, out=reused)
+    ours_M_reused = best_of(lambda: M_fn(Q, out=reused))
     q0, v0, a0 = Q[0].copy(), V[0].copy(), A[0].copy()
     calls = 2_000 if quick else 20_000
     single_M = best_of(lambda: [M_fn(q0) for _ in range(calls)]) / calls
@@ -305,6 +319,7 @@ def numeric_puma(quick: bool) -> list[dict]:
     pool = pin.ModelPool(model, threads)
     QT, VT, AT = (np.asfortranarray(x.T) for x in (Q, V, A))
     tau = np.zeros((6, batch), order="F")
+    crba_loop(), rnea_loop()  # untimed, as for ours above
     their_M = best_of(crba_loop, 2)
     their_rnea = best_of(rnea_loop, 2)
     their_parallel = best_of(lambda: pin.rneaInParallel(threads, pool, QT, VT, AT, tau))
@@ -312,6 +327,11 @@ def numeric_puma(quick: bool) -> list[dict]:
     rate = f"{batch / ours_M / 1e6:.2f} M states/s vs {batch / their_M / 1e6:.2f} M/s"
     rows.append(row(f"batched M(q), Puma 560, {batch} states", "Python loop over pin.crba",
                     ours_M, their_M, f"{rate}; {backend}; compile/load {setup_s:.1f} s"))
+    rows.append(row(f"batched M(q) into a reused output (out=), Puma 560, {batch} states",
+                    "Python loop over pin.crba (writes into data.M)", ours_M_reused, their_M,
+                    f"{batch / ours_M_reused / 1e6:.2f} M states/s vs "
+                    f"{batch / their_M / 1e6:.2f} M/s; both sides write into memory they "
+                    "reuse, ours keeps all 36 entries of every state"))
     rows.append(row(f"batched inverse dynamics, Puma 560, {batch} states",
                     f"pin.rneaInParallel ({threads} threads)", ours_u, their_parallel,
                     f"{batch / ours_u / 1e6:.2f} M states/s vs "

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import sympy as sp
 
-CACHE_VERSION = "armkit-dynamics-2"
+CACHE_VERSION = "armkit-dynamics-3"
 """Bump when the derivation's output form changes (the key also hashes the source of the
 derivation modules, :data:`DERIVATION_MODULES`, so an edited derivation never reads a
 stale entry)."""

@@ -148,7 +148,9 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
     """Derive M, c, S, g and the energies of ``robot`` (cached per model).
 
     Planar chains come out in textbook-compact form by construction (trigonometric
-    series, :class:`~armkit.model.phasor.TrigSeries`); planar bodies are tidied with
+    series, :class:`~armkit.model.phasor.TrigSeries`), each entry of M either collected
+    by trigonometric terms or grouped link by link as ``I_i + m_i (...)``, whichever has
+    fewer operations; planar bodies are tidied with
     bounded simplification; revolute DH chains given with numbers only come out
     collected by joint-angle sums (:mod:`armkit.model.compact`); other DH chains are
     left unsimplified.
@@ -159,7 +161,7 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
     >>> l1, d1, d2, m1, m2, I1, I2 = sp.symbols("l1 d1 d2 m1 m2 I1 I2", positive=True)
     >>> arm = planar_chain([PlanarLink("R", l1, d1, m1, I1), PlanarLink("R", 1, d2, m2, I2)])
     >>> derive_dynamics(arm).M[0, 1]
-    I2 + d2**2*m2 + d2*l1*m2*cos(q2)
+    I2 + d2*m2*(d2 + l1*cos(q2))
     """
     if not robot.inertial:
         raise SpecError("the robot has no inertial data: give mass (and com, inertia) for "
@@ -208,6 +210,33 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
                              christoffel=tuple(christoffel), kinetic=T, potential=U)
 
 
+def _smaller(collected: sp.Expr, grouped: sp.Expr) -> sp.Expr:
+    """The entry of M with fewer operations: collected by trigonometric terms, or grouped
+    link by link as ``I_i + m_i (...)`` (the textbook's per-link form)."""
+    return grouped if sp.count_ops(grouped) < sp.count_ops(collected) else collected
+
+
+def _content_factored(collected: dict) -> sp.Expr:
+    """``trig_form(collected)`` with the monomial common to every term taken out, e.g.
+    ``d2*(d2 + l1*cos(q2))`` for ``{1: d2**2, cos(q2): d2*l1}`` (cheaper than
+    ``sympy.factor_terms`` on the sum)."""
+    terms = [t for v in collected.values() for t in sp.Add.make_args(v) if t != 0]
+    if not terms:
+        return sp.Integer(0)
+    common = None
+    for term in terms:
+        powers = {b: e for b, e in term.as_powers_dict().items()
+                  if b.is_Symbol and e.is_Integer and e > 0}
+        common = powers if common is None else {
+            b: min(e, powers[b]) for b, e in common.items() if b in powers}
+        if not common:
+            return trig_form(collected)
+    monomial = sp.Mul(*(b**e for b, e in common.items()))
+    reduced = {k: sp.Add(*(t / monomial for t in sp.Add.make_args(v)))
+               for k, v in collected.items()}
+    return monomial * trig_form(reduced)
+
+
 def _planar_dynamics(robot: Robot) -> EquationsOfMotion:
     """Planar chains in trigonometric-series form (:class:`TrigSeries`): M from phasor dot
     products, the Christoffel symbols from term-wise derivatives, c, S and g collected by
@@ -217,20 +246,27 @@ def _planar_dynamics(robot: Robot) -> EquationsOfMotion:
     split = frozenset(dq)
     columns = [[body.com_phasors.diff(qi) for qi in q] for body in robot.bodies]
     series: dict = {}
+    grouped: dict = {}
     for i in range(n):
         for j in range(i, n):
             total = TrigSeries({})
+            terms = []
             for body, cols in zip(robot.bodies, columns):
                 rate = body.angular_jacobian[2, i] * body.angular_jacobian[2, j]
                 if rate != 0:
                     total = total + TrigSeries.constant(body.inertia[2, 2] * rate)
-                total = total + TrigSeries.dot(cols[i], cols[j]).scale(body.mass)
+                    terms.append(body.inertia[2, 2] * rate)
+                dot = TrigSeries.dot(cols[i], cols[j])
+                total = total + dot.scale(body.mass)
+                terms.append(body.mass * _content_factored(dot.collected()))
             series[i, j] = total
+            grouped[i, j] = sp.Add(*terms)
 
     def entry(i: int, j: int) -> TrigSeries:
         return series[min(i, j), max(i, j)]
 
-    M = sp.Matrix(n, n, lambda i, j: trig_form(entry(i, j).collected()) if i <= j else 0)
+    M = sp.Matrix(n, n, lambda i, j: _smaller(trig_form(entry(i, j).collected()),
+                                              grouped[i, j]) if i <= j else 0)
     for i in range(n):
         for j in range(i):
             M[i, j] = M[j, i]
