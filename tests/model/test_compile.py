@@ -115,6 +115,26 @@ def test_batches_broadcast_and_threaded_batches_agree():
         f(np.zeros((2, 2)), np.zeros((2, 1)))
 
 
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_out_buffer_is_filled_and_checked(backend):
+    x, y = sp.symbols("x y")
+    matrix = sp.Matrix([[sp.cos(2 * x - y) * y, sp.sin(x + 3 * y)], [x**2, sp.cos(x)]])
+    f = compile_matrix(matrix, [(x,), (y,)], backend=backend)
+    rng = np.random.default_rng(4)
+    for batch in [(7,), (PARALLEL_MIN_BATCH + 3,), (2, 3)]:
+        a, b = rng.uniform(-3, 3, batch + (1,)), rng.uniform(-3, 3, batch + (1,))
+        out = np.full(batch + (2, 2), np.nan)
+        assert f(a, b, out=out) is out
+        np.testing.assert_array_equal(out, f(a, b))
+    one = np.empty((1, 2, 2))
+    np.testing.assert_array_equal(f(np.array([0.3]), np.array([0.2]), out=one[0]),
+                                  f(np.array([0.3]), np.array([0.2])))
+    for bad in [np.empty((7, 2, 2), dtype=np.float32), np.empty((7, 4)),
+                np.empty((2, 2, 7)).transpose(2, 0, 1), np.empty((6, 2, 2))]:
+        with pytest.raises(ValueError, match="out must be"):
+            f(np.zeros((7, 1)), np.zeros((7, 1)), out=bad)
+
+
 def test_missing_parameter_is_a_spec_error():
     x, k = sp.symbols("x k")
     with pytest.raises(SpecError, match="needs numeric values for k"):

@@ -273,11 +273,22 @@ class CompiledFunction:
         object.__setattr__(self, "_entry", entry)
         object.__setattr__(self, "_width", int(np.prod(self.shape, dtype=np.int64)))
 
-    def __call__(self, *arrays) -> np.ndarray:
+    def __call__(self, *arrays, out: np.ndarray | None = None) -> np.ndarray:
+        """Evaluate at a state or a batch of states.
+
+        Parameters
+        ----------
+        *arrays : array_like
+            One array per input group, shape ``batch + (size,)``; batches broadcast.
+        out : ndarray, optional
+            A C-contiguous float64 array of shape ``batch + shape`` to fill and return
+            (reusing one buffer across calls saves allocating, and first touching, the
+            result each time).
+        """
         if len(arrays) != len(self.sizes):
             raise ValueError(f"expected {len(self.sizes)} input arrays, got {len(arrays)}")
         values = [np.asarray(a, dtype=float) for a in arrays]
-        if all(a.ndim == 1 and a.flags.writeable for a in values) and tuple(
+        if out is None and all(a.ndim == 1 and a.flags.writeable for a in values) and tuple(
                 len(a) for a in values) == self.sizes:
             out = np.empty((1, self._width))  # one state: the low-latency path
             self._entry(*[a.reshape(1, -1) for a in values], out)
@@ -296,7 +307,16 @@ class CompiledFunction:
             if not (a.flags.c_contiguous and a.flags.writeable):
                 a = np.array(a, order="C")  # one kernel signature: writable C arrays
             flat.append(a)
-        out = np.empty((count, self._width))
+        if out is None:
+            result = np.empty(batch + self.shape)
+        else:
+            result = out
+            if not (isinstance(out, np.ndarray) and out.dtype == np.float64
+                    and out.shape == batch + self.shape and out.flags.c_contiguous
+                    and out.flags.writeable):
+                raise ValueError(f"out must be a writable C-contiguous float64 array of "
+                                 f"shape {batch + self.shape}")
+        out = result.reshape(count, self._width)
         if self.backend == "numba" and count >= PARALLEL_MIN_BATCH:
             pool, workers = _pool()
             edges = np.linspace(0, count, workers + 1).astype(int)
@@ -306,7 +326,7 @@ class CompiledFunction:
                 job.result()
         else:
             self._entry(*flat, out)
-        return out.reshape(batch + self.shape)
+        return result
 
     @property
     def kernel(self) -> Callable:
