@@ -43,7 +43,6 @@ from armkit.results import Figure, ProblemResult
 from armkit.spec import Spec, load_spec
 
 
-
 class OutputDirectoryError(ArmkitError, ValueError):
     """The output directory cannot be (re)placed safely."""
 

@@ -18,7 +18,6 @@ from armkit import __version__
 from armkit.errors import EXIT_BAD_INPUT, EXIT_INTERNAL, ArmkitError, SpecError
 
 
-
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, exit 2
         self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message} (see '{self.prog} --help')\n")

@@ -9,8 +9,16 @@ Matrix([[2/3]])
 
 from armkit.model.dynamics import EquationsOfMotion, derive_dynamics
 from armkit.model.from_spec import robot_form, robot_from_spec
-from armkit.model.robot import (Body, DHLink, PlanarBody, PlanarLink, Robot, dh_chain,
-                                planar_bodies, planar_chain)
+from armkit.model.robot import (
+    Body,
+    DHLink,
+    PlanarBody,
+    PlanarLink,
+    Robot,
+    dh_chain,
+    planar_bodies,
+    planar_chain,
+)
 from armkit.model.symbols import generic_inertia, joint_symbols, t
 
 __all__ = ["Body", "DHLink", "EquationsOfMotion", "PlanarBody", "PlanarLink", "Robot",

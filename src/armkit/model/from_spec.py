@@ -6,10 +6,19 @@ from __future__ import annotations
 import sympy as sp
 
 from armkit.errors import SpecError
-from armkit.model.robot import (DHLink, PlanarBody, PlanarLink, Robot, dh_chain, planar_bodies,
-                                planar_chain)
+from armkit.model.robot import (
+    DHLink,
+    PlanarBody,
+    PlanarLink,
+    Robot,
+    check_inertia,
+    check_mass,
+    check_nonnegative,
+    dh_chain,
+    planar_bodies,
+    planar_chain,
+)
 from armkit.model.symbols import joint_symbols
-from armkit.model.robot import check_inertia, check_mass, check_nonnegative
 from armkit.spec import Spec, Table, robot_form
 
 ROBOT_KEYS = {"name", "gravity", "tool", "q", "tip", "planar", "dh", "bodies"}
