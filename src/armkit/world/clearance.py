@@ -1,24 +1,24 @@
-"""Clearance functions H(q) between a planar chain and a disc, and their gradients.
+r"""Clearance functions H(q) between a planar chain and a disc, and their gradients.
 
 Two clearance functions of the seed's Exercise 1:
 
 ``"skeleton"`` — eq. (1), the whole robot: the smallest distance between any link
 segment and the obstacle,
 
-.. math:: H(q) = \\min_k \\operatorname{dist}(\\overline{p_k p_{k+1}}, O);
+.. math:: H(q) = \min_k \operatorname{dist}(\overline{p_k p_{k+1}}, O);
 
 ``"points"`` — eq. (2), control points only: joints 2 .. n and the end effector,
 
-.. math:: H(q) = \\min_{i = 1..n} \\lVert p_i(q) - o \\rVert - R.
+.. math:: H(q) = \min_{i = 1..n} \lVert p_i(q) - o \rVert - R.
 
 Both are continuous; their gradients jump where the critical link (or point)
 changes. Away from those places the gradient is exact: with the critical point
 :math:`c` on link :math:`k` and the unit clearance direction
-:math:`n = (c - o) / \\lVert c - o \\rVert`, the envelope theorem gives
+:math:`n = (c - o) / \lVert c - o \rVert`, the envelope theorem gives
 
-.. math:: \\nabla_q H = J_c^T n, \\qquad
-          \\frac{\\partial H}{\\partial q_j} = (c - p_j) \\times n \\ (j \\le k),
-          \\quad 0 \\ (j > k).
+.. math:: \nabla_q H = J_c^T n, \qquad
+          \frac{\partial H}{\partial q_j} = (c - p_j) \times n \ (j \le k),
+          \quad 0 \ (j > k).
 """
 
 from __future__ import annotations
@@ -36,14 +36,14 @@ CLEARANCE_KINDS = ("skeleton", "points")
 
 
 class Clearance(NamedTuple):
-    """A clearance value with what its gradient is made of.
+    r"""A clearance value with what its gradient is made of.
 
     Attributes
     ----------
     H : ndarray, shape (...)
         Clearance [m]; ``inf`` where no obstacle is known, negative inside the obstacle.
     gradient : ndarray, shape (..., n)
-        :math:`\\nabla_q H` [m/rad] (zeros where ``H`` is ``inf``).
+        :math:`\nabla_q H` [m/rad] (zeros where ``H`` is ``inf``).
     point : ndarray, shape (..., 2)
         The robot's critical (closest) point [m].
     direction : ndarray, shape (..., 2)
@@ -60,14 +60,14 @@ class Clearance(NamedTuple):
 
 
 class LinkClearances(NamedTuple):
-    """Clearance of every link (``"skeleton"``) or control point (``"points"``).
+    r"""Clearance of every link (``"skeleton"``) or control point (``"points"``).
 
     Attributes
     ----------
     H : ndarray, shape (..., n)
         [m]; ``inf`` where no obstacle is known.
     gradient : ndarray, shape (..., n, n)
-        ``gradient[..., k, :]`` is :math:`\\nabla_q H_k` [m/rad].
+        ``gradient[..., k, :]`` is :math:`\nabla_q H_k` [m/rad].
     point : ndarray, shape (..., n, 2)
         Closest point of each link (or the control point) [m].
     direction : ndarray, shape (..., n, 2)
@@ -83,9 +83,9 @@ class LinkClearances(NamedTuple):
 def link_clearances(points: np.ndarray, center: np.ndarray, radius: np.ndarray | float,
                     kind: ClearanceKind = "skeleton", known: np.ndarray | None = None
                     ) -> LinkClearances:
-    """Clearance and gradient of each link (or control point) separately.
+    r"""Clearance and gradient of each link (or control point) separately.
 
-    :math:`H = \\min_k H_k` is :func:`compute_clearance`; the per-link terms are what a
+    :math:`H = \min_k H_k` is :func:`compute_clearance`; the per-link terms are what a
     controller with one constraint per link needs. Parameters as there.
     """
     points = np.asarray(points, dtype=float)

@@ -1,4 +1,4 @@
-"""Forward kinematics of planar nR chains, vectorized over leading batch axes.
+r"""Forward kinematics of planar nR chains, vectorized over leading batch axes.
 
 This is armkit's own NumPy implementation, written for speed in the episode
 simulator; :mod:`armkit.model` derives the same kinematics symbolically and the
@@ -6,8 +6,8 @@ tests check that the two agree.
 
 Conventions (``docs/conventions.md``): link ``i`` lies along its own x axis; the
 joint angles are relative, so the absolute angle of link ``i`` is
-:math:`\\theta_i = q_1 + \\dots + q_i`. The points of the chain are the base
-:math:`p_0 = 0`, the joints :math:`p_1, \\dots, p_{n-1}` (joint 2 .. joint n) and the
+:math:`\theta_i = q_1 + \dots + q_i`. The points of the chain are the base
+:math:`p_0 = 0`, the joints :math:`p_1, \dots, p_{n-1}` (joint 2 .. joint n) and the
 end effector :math:`p_n`.
 """
 
@@ -54,12 +54,12 @@ def chain_points(q: np.ndarray, lengths: np.ndarray) -> np.ndarray:
 
 
 def point_jacobian(points: np.ndarray, point: np.ndarray, link: np.ndarray | int) -> np.ndarray:
-    """Jacobian of a point carried by a link of the chain.
+    r"""Jacobian of a point carried by a link of the chain.
 
     The point is fixed on link ``link`` (0-based: link 0 goes from the base to joint 2),
     so joints ``0 .. link`` move it and the others do not. Column ``j`` is
-    :math:`\\partial p / \\partial q_j = (p - p_j)^{\\perp}` with
-    :math:`(x, y)^{\\perp} = (-y, x)`.
+    :math:`\partial p / \partial q_j = (p - p_j)^{\perp}` with
+    :math:`(x, y)^{\perp} = (-y, x)`.
 
     Parameters
     ----------
@@ -82,10 +82,10 @@ def point_jacobian(points: np.ndarray, point: np.ndarray, link: np.ndarray | int
 
 
 def end_effector_jacobian(points: np.ndarray) -> np.ndarray:
-    """Jacobian of the end-effector position, shape ``(..., 2, n)``.
+    r"""Jacobian of the end-effector position, shape ``(..., 2, n)``.
 
     For the 3R arm this is the seed's matrix of Exercise 1,
-    :math:`J_{1j} = -\\sum_{i \\ge j} l_i s_{1..i}`, :math:`J_{2j} = \\sum_{i \\ge j} l_i c_{1..i}`.
+    :math:`J_{1j} = -\sum_{i \ge j} l_i s_{1..i}`, :math:`J_{2j} = \sum_{i \ge j} l_i c_{1..i}`.
     """
     n = points.shape[-2] - 1
     rel = points[..., n:, :] - points[..., :n, :]
@@ -93,5 +93,5 @@ def end_effector_jacobian(points: np.ndarray) -> np.ndarray:
 
 
 def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The scalar cross product :math:`a_x b_y - a_y b_x` over the last axis."""
+    """Return the scalar cross product :math:`a_x b_y - a_y b_x` over the last axis."""
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]

@@ -1,8 +1,8 @@
-"""The end-effector proximity sensor and the controller's memory of the obstacle.
+r"""The end-effector proximity sensor and the controller's memory of the obstacle.
 
 The sensor is omnidirectional: ``rays`` rays leave the end effector at the absolute
-angles :math:`k \\Delta`, :math:`\\Delta = 2\\pi / \\text{rays}`, and each returns the first
-point where it meets the obstacle if that point is within the range :math:`\\sigma`.
+angles :math:`k \Delta`, :math:`\Delta = 2\pi / \text{rays}`, and each returns the first
+point where it meets the obstacle if that point is within the range :math:`\sigma`.
 So it returns only the *visible* part of the obstacle within range, sampled at the
 sensor's angular resolution. Range noise (standard deviation ``noise`` [m]) is added
 along the ray. The links do not occlude the rays (a simplification, see
@@ -32,12 +32,12 @@ _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 
 @dataclass(frozen=True)
 class ProximitySensor:
-    """An omnidirectional range sensor on the end effector.
+    r"""An omnidirectional range sensor on the end effector.
 
     Parameters
     ----------
     range : float
-        Sensing range :math:`\\sigma` [m].
+        Sensing range :math:`\sigma` [m].
     rays : int
         Number of rays over the full circle (angular resolution ``2 pi / rays``).
     noise : float
@@ -76,7 +76,7 @@ class Readings(NamedTuple):
 
 
 def _mix(x: np.ndarray) -> np.ndarray:
-    """The splitmix64 finaliser (a bijective 64-bit hash)."""
+    """Apply the splitmix64 finaliser (a bijective 64-bit hash)."""
     with np.errstate(over="ignore"):  # arithmetic modulo 2**64 is the point
         x = (x + _GOLDEN)
         x = (x ^ (x >> np.uint64(30))) * _M1
@@ -85,14 +85,14 @@ def _mix(x: np.ndarray) -> np.ndarray:
 
 
 def counter_key(seed: int, episode: np.ndarray | int) -> np.ndarray:
-    """A 64-bit key per episode for :func:`counter_normals` (a hash of (seed, episode))."""
+    """Return a 64-bit key per episode for :func:`counter_normals` (a hash of (seed, episode))."""
     episode = np.asarray(episode, dtype=np.int64).astype(np.uint64)
     return _mix(_mix(np.full(episode.shape, seed, dtype=np.uint64)) ^ episode)
 
 
 def counter_normals(key: np.ndarray, step: np.ndarray | int, ray: np.ndarray | int
                     ) -> np.ndarray:
-    """Standard normal numbers that are a pure function of (key, step, ray).
+    """Return standard normal numbers that are a pure function of (key, step, ray).
 
     Parameters
     ----------
@@ -131,9 +131,9 @@ def sense(sensor: ProximitySensor, origin: np.ndarray, center: np.ndarray,
           radius: np.ndarray | float, *, rng: np.random.Generator | None = None,
           counters: tuple[np.ndarray, int] | None = None, candidates: int | None = None
           ) -> Readings:
-    """Read the sensor at ``origin`` facing the disc (``center``, ``radius``).
+    r"""Read the sensor at ``origin`` facing the disc (``center``, ``radius``).
 
-    Only the rays inside the cone of half-angle :math:`\\arcsin(R/d)` towards the disc
+    Only the rays inside the cone of half-angle :math:`\arcsin(R/d)` towards the disc
     can hit it, so only those ``K`` candidates are cast.
 
     Parameters
@@ -201,7 +201,7 @@ _RAY_TABLES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
 def _ray_table(rays: int) -> tuple[np.ndarray, np.ndarray]:
-    """Unit vectors of the rays (cached per ray count)."""
+    """Return the unit vectors of the rays (cached per ray count)."""
     if rays not in _RAY_TABLES:
         angle = np.arange(rays) * (2.0 * np.pi / rays)
         _RAY_TABLES[rays] = (np.cos(angle), np.sin(angle))
@@ -215,7 +215,7 @@ MEMORY_SIZE = 11  # sums of x, y, 1, xx, xy, yy, zx, zy, z (z = x^2 + y^2), ray 
 
 
 def empty_memory(shape: tuple[int, ...] = ()) -> np.ndarray:
-    """A memory that has seen nothing, shape ``shape + (11,)``."""
+    """Return a memory that has seen nothing, shape ``shape + (11,)``."""
     return np.zeros(shape + (MEMORY_SIZE,))
 
 
@@ -260,11 +260,11 @@ class ObstacleEstimate(NamedTuple):
 
 def estimate_obstacle(memory: np.ndarray, radius_bound: float, *,
                       conditioning: float = 1e-9) -> ObstacleEstimate:
-    """Fit a circle to the remembered points (algebraic least squares, Kåsa's method).
+    r"""Fit a circle to the remembered points (algebraic least squares, Kåsa's method).
 
-    Solves :math:`\\min_{D,E,F} \\sum_i (x_i^2 + y_i^2 + D x_i + E y_i + F)^2`; the centre is
+    Solves :math:`\min_{D,E,F} \sum_i (x_i^2 + y_i^2 + D x_i + E y_i + F)^2`; the centre is
     :math:`(-D/2, -E/2)` and :math:`R^2 = (D^2 + E^2)/4 - F`. The radius is clipped to
-    ``[0, radius_bound]`` (the task says :math:`R \\le R_{max}`). While the points do not
+    ``[0, radius_bound]`` (the task says :math:`R \le R_{max}`). While the points do not
     determine a circle (fewer than three, or collinear: the 2x2 centred normal matrix has
     a relative determinant below ``conditioning``) the estimate is the largest possible
     obstacle behind them: radius ``radius_bound``, centre at the points' centroid moved
