@@ -1,5 +1,7 @@
-"""Visual servoing: pinhole camera, point and composed image features, interaction
-matrices (symbolic and numeric), their null spaces, and IBVS simulation.
+"""Visual servoing: camera, image features, interaction matrices and IBVS simulation.
+
+Pinhole camera, point and composed image features, interaction matrices (symbolic and
+numeric), their null spaces, and IBVS simulation.
 
 Conventions in ``docs/vision.md``: image-plane coordinates ``u = λ X / Z``, camera velocity
 ``(V, Ω)`` in the camera frame, the point interaction matrix of the seed's Exercise 2.

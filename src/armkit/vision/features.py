@@ -94,8 +94,11 @@ def stacked_interaction_matrix(u: ArrayLike, v: ArrayLike, Z: ArrayLike, focal: 
 # -------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ImageSymbols:
-    """The image coordinates ``u1..uN``, ``v1..vN`` (real), depths ``Z1..ZN`` (positive)
-    and the focal length (a positive symbol or a number)."""
+    """The symbols of N image points and of the focal length.
+
+    The image coordinates ``u1..uN``, ``v1..vN`` (real), depths ``Z1..ZN`` (positive)
+    and the focal length (a positive symbol or a number).
+    """
 
     u: tuple[sp.Symbol, ...]
     v: tuple[sp.Symbol, ...]
@@ -110,10 +113,10 @@ class ImageSymbols:
     @property
     def stacked(self) -> tuple[sp.Symbol, ...]:
         """``(u1, v1, u2, v2, ..., uN, vN)``: the order of the rows of the stacked J."""
-        return tuple(s for pair in zip(self.u, self.v) for s in pair)
+        return tuple(s for pair in zip(self.u, self.v, strict=True) for s in pair)
 
     def names(self) -> dict[str, sp.Basic]:
-        """The names an expression may use for these symbols, e.g. ``{"u1": u1, ...}``."""
+        """Return the names an expression may use for these symbols, e.g. ``{"u1": u1, ...}``."""
         names: dict[str, sp.Basic] = {}
         for group in (self.u, self.v, self.Z):
             names.update({s.name: s for s in group})
@@ -124,15 +127,15 @@ class ImageSymbols:
     def point_values(self, u: ArrayLike, v: ArrayLike, Z: ArrayLike | None = None
                      ) -> dict[sp.Symbol, float]:
         """Return the substitution ``{u_i: u[i], v_i: v[i], (Z_i: Z[i])}``."""
-        values = dict(zip(self.u, map(float, u)))
-        values.update(zip(self.v, map(float, v)))
+        values = dict(zip(self.u, map(float, u), strict=True))
+        values.update(zip(self.v, map(float, v), strict=True))
         if Z is not None:
-            values.update(zip(self.Z, map(float, Z)))
+            values.update(zip(self.Z, map(float, Z), strict=True))
         return values
 
 
 def _as_expr(value: sp.Expr | float) -> sp.Expr:
-    """A SymPy expression from an expression or a Python number (never from text)."""
+    """Return a SymPy expression from an expression or a Python number (never from text)."""
     if isinstance(value, sp.Basic):
         return value
     if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -162,7 +165,7 @@ def image_symbols(n: int, focal: str | float | sp.Expr = "lambda") -> ImageSymbo
 def stacked_interaction_matrix_symbolic(symbols: ImageSymbols) -> sp.Matrix:
     """Return the symbolic ``(2N, 6)`` interaction matrix of the stacked points."""
     return sp.Matrix.vstack(*(point_interaction_matrix(u, v, Z, symbols.focal)
-                              for u, v, Z in zip(symbols.u, symbols.v, symbols.Z)))
+                              for u, v, Z in zip(symbols.u, symbols.v, symbols.Z, strict=True)))
 
 
 # -------------------------------------------------------------------------------------------
@@ -200,8 +203,10 @@ class Feature:
         return J.applyfunc(_tidy)
 
     def compile(self, values: Mapping[sp.Symbol, float]) -> "CompiledFeature":
-        """Return fast numeric functions, with ``values`` substituted for the constants
-        (the focal symbol and any user symbol of the expressions)."""
+        """Return fast numeric functions, with ``values`` substituted for the constants.
+
+        The constants are the focal symbol and any user symbol of the expressions.
+        """
         values = dict(values)
         focal = float(self.symbols.focal.subs(values))
         f = sp.Matrix(self.expressions).subs(values)
@@ -225,18 +230,18 @@ def _tidy(entry: sp.Expr) -> sp.Expr:
 
 
 def points_feature(symbols: ImageSymbols) -> Feature:
-    """The stacked point features ``(u1, v1, ..., uN, vN)``."""
+    """Return the stacked point features ``(u1, v1, ..., uN, vN)``."""
     return Feature("points", symbols.stacked, symbols)
 
 
 def barycenter_feature(symbols: ImageSymbols) -> Feature:
-    """The image barycenter ``(mean u_i, mean v_i)``."""
+    """Return the image barycenter ``(mean u_i, mean v_i)``."""
     n = symbols.n
     return Feature("barycenter", (sp.Add(*symbols.u) / n, sp.Add(*symbols.v) / n), symbols)
 
 
 def expression_feature(expressions: Sequence[sp.Expr], symbols: ImageSymbols) -> Feature:
-    """A feature given by arbitrary expressions in ``u1..uN, v1..vN``.
+    """Return a feature given by arbitrary expressions in ``u1..uN, v1..vN``.
 
     Raises
     ------
@@ -282,16 +287,18 @@ class CompiledFeature:
         return np.asarray(self.jacobian_function(*self._args(u, v)), dtype=float).reshape(m, n2)
 
     def interaction_matrix(self, u: ArrayLike, v: ArrayLike, Z: ArrayLike) -> np.ndarray:
-        """Return the numeric ``(m, 6)`` interaction matrix at image points ``(u, v)`` with
-        depths ``Z``."""
+        """Return the numeric ``(m, 6)`` interaction matrix at image points ``(u, v)``.
+
+        ``Z`` are the depths of the points.
+        """
         return self.image_jacobian(u, v) @ stacked_interaction_matrix(u, v, Z, self.focal)
 
 
 def point_feature_of_3d_barycenter(u: ArrayLike, v: ArrayLike, Z: ArrayLike, focal: float
                                    ) -> tuple[np.ndarray, float]:
-    r"""Return the image point ``(u_b, v_b)`` and depth of the 3-D barycenter of the points
-    with image coordinates ``(u, v)`` and depths ``Z``.
+    r"""Return the image point ``(u_b, v_b)`` and depth of the 3-D barycenter of the points.
 
+    The points have image coordinates ``(u, v)`` and depths ``Z``.
     The barycenter :math:`P_b = \frac1N \sum P_i` projects to
     :math:`u_b = \sum u_i Z_i / \sum Z_i` (a depth-weighted mean), with depth the mean depth.
     """

@@ -171,8 +171,10 @@ class ServoRun:
     reason: str
 
     def decay_rate(self, floor: float | None = None) -> float:
-        """Fit ``-d log||e|| / dt`` over the samples whose error is above ``floor``
-        (default: 1e-9 of the initial error)."""
+        """Fit ``-d log||e|| / dt`` over the samples whose error is above ``floor``.
+
+        By default ``floor`` is 1e-9 of the initial error.
+        """
         e = self.error_norm
         floor = e[0] * 1e-9 if floor is None else floor
         keep = e > max(floor, 1e-300)
@@ -297,7 +299,7 @@ def simulate_ibvs(settings: ServoSettings) -> ServoRun:
                   "estimated": estimator.depth if estimator is not None else Z}[st.depth]
         u, v = s[:, 0], s[:, 1]
         errors, stack = [], []
-        for task, target, Js in zip(feature_tasks, targets, J_star):
+        for task, target, Js in zip(feature_tasks, targets, J_star, strict=True):
             e = task.feature.value(u, v) - target
             Jc = task.feature.interaction_matrix(u, v, Z_used)
             J = {"current": Jc, "desired": Js, "mean": 0.5 * (Jc + Js)}[st.interaction]
