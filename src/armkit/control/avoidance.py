@@ -1,37 +1,37 @@
-"""Sensor-based obstacle-avoidance laws for a redundant arm driven by joint velocities.
+r"""Sensor-based obstacle-avoidance laws for a redundant arm driven by joint velocities.
 
 All laws share the Cartesian reference velocity of the seed's Exercise 1,
-:math:`\\dot r = \\dot p_d + K_P (p_d - p)`, and a clearance :math:`H(q)` with gradient
-:math:`\\nabla_q H` computed from the controller's *estimate* of the obstacle.
+:math:`\dot r = \dot p_d + K_P (p_d - p)`, and a clearance :math:`H(q)` with gradient
+:math:`\nabla_q H` computed from the controller's *estimate* of the obstacle.
 
 ``switching`` — the seed's law (3), exactly:
 
-.. math:: \\dot q = \\begin{cases}
-   J^\\# \\dot r + (I - J^\\# J)\\, \\alpha \\nabla_q H & H > \\epsilon \\\\
-   \\alpha \\nabla_q H & H \\le \\epsilon \\end{cases}
+.. math:: \dot q = \begin{cases}
+   J^\# \dot r + (I - J^\# J)\, \alpha \nabla_q H & H > \epsilon \\
+   \alpha \nabla_q H & H \le \epsilon \end{cases}
 
 ``task-priority`` — footnote 1 of the seed: avoidance as a 1-D task along the
-clearance direction (Jacobian :math:`J_o = \\nabla_q H^T`, H the soft minimum over the
+clearance direction (Jacobian :math:`J_o = \nabla_q H^T`, H the soft minimum over the
 links, :func:`soft_clearance`) with the end-effector task in
-its null space, blended in by a smooth activation :math:`\\lambda(H)` (smoothstep, 1 at
-:math:`H \\le \\epsilon`, 0 at :math:`H \\ge d_{act}`) so the command has no jumps:
+its null space, blended in by a smooth activation :math:`\lambda(H)` (smoothstep, 1 at
+:math:`H \le \epsilon`, 0 at :math:`H \ge d_{act}`) so the command has no jumps:
 
-.. math:: \\dot q = (1 - \\lambda)\\dot q_{track} + \\lambda \\left[J_o^\\# \\dot h^* +
-   (J P_o)^\\# (\\dot r - J J_o^\\# \\dot h^*)\\right], \\quad
-   \\dot h^* = \\max(k_o (d_{act} - H),\\ J_o \\dot q_{track}),
+.. math:: \dot q = (1 - \lambda)\dot q_{track} + \lambda \left[J_o^\# \dot h^* +
+   (J P_o)^\# (\dot r - J J_o^\# \dot h^*)\right], \quad
+   \dot h^* = \max(k_o (d_{act} - H),\ J_o \dot q_{track}),
 
-where :math:`\\dot q_{track}` is the upper branch of (3).
+where :math:`\dot q_{track}` is the upper branch of (3).
 
 ``cbf-qp`` — a control-barrier-function quadratic program with one barrier per link,
 
-.. math:: \\min_{\\dot q} \\lVert J \\dot q - \\dot r \\rVert^2
-   + \\mu \\lVert \\dot q - \\dot q_{track} \\rVert^2 \\ \\text{s.t.}\\
-   \\nabla_q H_k^T \\dot q \\ge -\\gamma (H_k - \\epsilon),
+.. math:: \min_{\dot q} \lVert J \dot q - \dot r \rVert^2
+   + \mu \lVert \dot q - \dot q_{track} \rVert^2 \ \text{s.t.}\
+   \nabla_q H_k^T \dot q \ge -\gamma (H_k - \epsilon),
 
 solved exactly by active-set enumeration (:func:`barrier_qp`; the unconstrained
-minimiser is :math:`\\dot q_{track}`, and with one active barrier the solution is the
-closed form :math:`\\dot q_{track} + Q^{-1} \\nabla H_k\\, s / (\\nabla H_k^T Q^{-1}
-\\nabla H_k)`, :math:`Q = J^T J + \\mu I`, inverted by Woodbury with a 2x2 inverse).
+minimiser is :math:`\dot q_{track}`, and with one active barrier the solution is the
+closed form :math:`\dot q_{track} + Q^{-1} \nabla H_k\, s / (\nabla H_k^T Q^{-1}
+\nabla H_k)`, :math:`Q = J^T J + \mu I`, inverted by Woodbury with a 2x2 inverse).
 ``task-priority`` and ``cbf-qp`` use the soft minimum over links (:func:`soft_clearance`)
 for the null-space gradient, so their commands do not jump when the critical link changes.
 
@@ -62,7 +62,7 @@ SCHEMES = ("switching", "task-priority", "cbf-qp")
 
 @dataclass(frozen=True)
 class AvoidanceController:
-    """Parameters of one avoidance law.
+    r"""Parameters of one avoidance law.
 
     Parameters
     ----------
@@ -72,9 +72,9 @@ class AvoidanceController:
     clearance : {"skeleton", "points"}
         Eq. (1) or eq. (2) of the seed.
     epsilon : float
-        Clearance threshold :math:`\\epsilon` [m].
+        Clearance threshold :math:`\epsilon` [m].
     alpha : float
-        Step size of the gradient :math:`\\alpha` [rad²/(m s)].
+        Step size of the gradient :math:`\alpha` [rad²/(m s)].
     Kp : tuple of tuple of float
         Cartesian error gain (2x2) [1/s].
     activation : float
@@ -82,13 +82,13 @@ class AvoidanceController:
     k_avoid : float
         ``task-priority``: clearance-rate gain :math:`k_o` [1/s].
     gamma : float
-        ``cbf-qp``: barrier rate :math:`\\gamma` [1/s].
+        ``cbf-qp``: barrier rate :math:`\gamma` [1/s].
     mu : float
-        ``cbf-qp``: weight :math:`\\mu` of staying close to the tracking command.
+        ``cbf-qp``: weight :math:`\mu` of staying close to the tracking command.
     constraints : int
         ``cbf-qp``: how many of the most critical links carry a barrier constraint.
     smoothing : float
-        ``task-priority``, ``cbf-qp``: length :math:`1/\\kappa` of the soft minimum over
+        ``task-priority``, ``cbf-qp``: length :math:`1/\kappa` of the soft minimum over
         links used for the avoidance task and the null-space gradient [m].
     """
 
@@ -139,7 +139,7 @@ def smoothstep(x: np.ndarray) -> np.ndarray:
 
 def tracking_command(controller: AvoidanceController, J: np.ndarray, reference: np.ndarray,
                      clearance: Clearance) -> np.ndarray:
-    """The upper branch of law (3): :math:`J^\\# \\dot r + (I - J^\\# J) \\alpha \\nabla_q H`."""
+    r"""Return the upper branch of law (3): :math:`J^\# \dot r + (I - J^\# J) \alpha \nabla_q H`."""
     gradient = np.asarray(clearance.gradient, dtype=float)
     if (J.ndim == 3 and J.shape[1] == 2 and reference.shape == (J.shape[0], 2)
             and gradient.shape == (J.shape[0], J.shape[2])):
@@ -155,7 +155,7 @@ _DAMPING_THRESHOLD, _DAMPING_LARGEST = 1e-2, 1e-2  # singularity_damping's defau
 
 
 def select_critical(links: LinkClearances) -> Clearance:
-    """The critical link's clearance (the minimum over links) from per-link values."""
+    """Return the critical link's clearance (the minimum over links) from per-link values."""
     link = np.argmin(links.H, axis=-1)
     if links.H.ndim == 2:  # a batch: a plain gather (the same values, less overhead)
         rows = np.arange(link.shape[0])
@@ -169,12 +169,12 @@ def select_critical(links: LinkClearances) -> Clearance:
 
 
 def soft_clearance(links: LinkClearances, smoothing: float) -> tuple[np.ndarray, np.ndarray]:
-    """Soft minimum of the link clearances and its gradient.
+    r"""Soft minimum of the link clearances and its gradient.
 
-    .. math:: H_s = -\\tfrac{1}{\\kappa} \\log \\sum_k e^{-\\kappa H_k} \\le \\min_k H_k, \\qquad
-       \\nabla_q H_s = \\sum_k w_k \\nabla_q H_k, \\quad w = \\operatorname{softmax}(-\\kappa H),
+    .. math:: H_s = -\tfrac{1}{\kappa} \log \sum_k e^{-\kappa H_k} \le \min_k H_k, \qquad
+       \nabla_q H_s = \sum_k w_k \nabla_q H_k, \quad w = \operatorname{softmax}(-\kappa H),
 
-    with :math:`\\kappa` = 1 / ``smoothing``. Unlike the minimum, its gradient does not jump
+    with :math:`\kappa` = 1 / ``smoothing``. Unlike the minimum, its gradient does not jump
     when the critical link changes, and keeping :math:`H_s > 0` keeps every link clear.
 
     Returns
@@ -229,20 +229,20 @@ def solve_small(A: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def barrier_qp(controller: AvoidanceController, J: np.ndarray, nominal: np.ndarray,
                links: LinkClearances, constraints: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """The CBF quadratic program, one barrier constraint per link, solved exactly.
+    r"""Solve the CBF quadratic program, one barrier constraint per link, exactly.
 
-    .. math:: \\min_{\\dot q} \\tfrac12 (\\dot q - \\dot q_0)^T Q (\\dot q - \\dot q_0)
-       \\ \\text{s.t.}\\ \\nabla_q H_k^T \\dot q \\ge -\\gamma (H_k - \\epsilon),
+    .. math:: \min_{\dot q} \tfrac12 (\dot q - \dot q_0)^T Q (\dot q - \dot q_0)
+       \ \text{s.t.}\ \nabla_q H_k^T \dot q \ge -\gamma (H_k - \epsilon),
 
-    with :math:`Q = J^T J + \\mu I` and :math:`\\dot q_0` = ``nominal``, which satisfies
-    :math:`J \\dot q_0 = \\dot r`: so this is :math:`\\min \\lVert J\\dot q - \\dot r\\rVert^2 +
-    \\mu \\lVert \\dot q - \\dot q_0 \\rVert^2`. The ``constraints`` most critical links
+    with :math:`Q = J^T J + \mu I` and :math:`\dot q_0` = ``nominal``, which satisfies
+    :math:`J \dot q_0 = \dot r`: so this is :math:`\min \lVert J\dot q - \dot r\rVert^2 +
+    \mu \lVert \dot q - \dot q_0 \rVert^2`. The ``constraints`` most critical links
     carry a constraint. Active-set enumeration: for every subset S of them the KKT point
-    :math:`\\dot q_S = \\dot q_0 + Q^{-1} G_S^T \\lambda_S`,
-    :math:`(G_S Q^{-1} G_S^T) \\lambda_S = h_S - G_S \\dot q_0`; the feasible one with
-    :math:`\\lambda_S \\ge 0` is the optimum (the problem is strictly convex). With one
-    constraint this is the closed form. :math:`Q^{-1} g = (g - J^T (\\mu I + J J^T)^{-1} J g)
-    /\\mu` (Woodbury, a 2x2 inverse).
+    :math:`\dot q_S = \dot q_0 + Q^{-1} G_S^T \lambda_S`,
+    :math:`(G_S Q^{-1} G_S^T) \lambda_S = h_S - G_S \dot q_0`; the feasible one with
+    :math:`\lambda_S \ge 0` is the optimum (the problem is strictly convex). With one
+    constraint this is the closed form. :math:`Q^{-1} g = (g - J^T (\mu I + J J^T)^{-1} J g)
+    /\mu` (Woodbury, a 2x2 inverse).
 
     Returns
     -------

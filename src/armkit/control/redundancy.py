@@ -1,11 +1,11 @@
-"""Redundancy resolution for wide Jacobians (m = 1 or 2 task rows), batched.
+r"""Redundancy resolution for wide Jacobians (m = 1 or 2 task rows), batched.
 
-Pseudoinverse :math:`J^\\# = J^T (J J^T)^{-1}`, damped least squares
-:math:`J^T (J J^T + \\lambda^2 I)^{-1}`, the null-space projector
-:math:`I - J^\\# J`, and the two-task priority law of Nakamura / Siciliano
+Pseudoinverse :math:`J^\# = J^T (J J^T)^{-1}`, damped least squares
+:math:`J^T (J J^T + \lambda^2 I)^{-1}`, the null-space projector
+:math:`I - J^\# J`, and the two-task priority law of Nakamura / Siciliano
 
-.. math:: \\dot q = J_1^\\# \\dot r_1 + (J_2 P_1)^\\# (\\dot r_2 - J_2 J_1^\\# \\dot r_1),
-          \\qquad P_1 = I - J_1^\\# J_1 .
+.. math:: \dot q = J_1^\# \dot r_1 + (J_2 P_1)^\# (\dot r_2 - J_2 J_1^\# \dot r_1),
+          \qquad P_1 = I - J_1^\# J_1 .
 
 Everything is written with explicit 1x1 / 2x2 inverses (no LAPACK call), so a batch
 of one gives bit-for-bit the numbers of the same entry in a larger batch.
@@ -17,7 +17,7 @@ import numpy as np
 
 
 def dot_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """:math:`\\sum_j a_j b_j` over the (short) last axis, summed left to right.
+    r""":math:`\sum_j a_j b_j` over the (short) last axis, summed left to right.
 
     Faster than ``(a * b).sum(-1)`` for the 2- or 3-long axes used here, and the same
     for every batch size.
@@ -29,7 +29,7 @@ def dot_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _gram_inverse(J: np.ndarray, damping2: np.ndarray | float) -> np.ndarray:
-    """:math:`(J J^T + \\lambda^2 I)^{-1}` for ``J`` of shape (..., m, n), m in {1, 2}."""
+    r""":math:`(J J^T + \lambda^2 I)^{-1}` for ``J`` of shape (..., m, n), m in {1, 2}."""
     m = J.shape[-2]
     damping2 = np.asarray(damping2, dtype=float)
     if m == 1:
@@ -52,14 +52,14 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def pseudoinverse(J: np.ndarray, damping2: np.ndarray | float = 0.0) -> np.ndarray:
-    """(Damped) pseudoinverse of a wide Jacobian (zero where the Gram matrix is singular).
+    r"""(Damped) pseudoinverse of a wide Jacobian (zero where the Gram matrix is singular).
 
     Parameters
     ----------
     J : ndarray, shape (..., m, n)
         m = 1 or 2 rows.
     damping2 : float or ndarray, shape (...)
-        :math:`\\lambda^2` (0 = the Moore–Penrose pseudoinverse of a full-rank ``J``).
+        :math:`\lambda^2` (0 = the Moore–Penrose pseudoinverse of a full-rank ``J``).
 
     Returns
     -------
@@ -78,20 +78,20 @@ def pseudoinverse(J: np.ndarray, damping2: np.ndarray | float = 0.0) -> np.ndarr
 
 def singularity_damping(J: np.ndarray, threshold: float = 1e-2, largest: float = 1e-2
                         ) -> np.ndarray:
-    """Variable damping :math:`\\lambda^2` that is zero away from singularities.
+    r"""Variable damping :math:`\lambda^2` that is zero away from singularities.
 
-    :math:`\\lambda^2 = (1 - (\\sigma_{min}/\\epsilon)^2)\\,\\lambda_{max}^2` when the smallest
-    singular value :math:`\\sigma_{min}` of the 2-row ``J`` is below :math:`\\epsilon` =
+    :math:`\lambda^2 = (1 - (\sigma_{min}/\epsilon)^2)\,\lambda_{max}^2` when the smallest
+    singular value :math:`\sigma_{min}` of the 2-row ``J`` is below :math:`\epsilon` =
     ``threshold``, else 0 (Chiaverini's rule). So the pseudoinverse is exact wherever
-    :math:`\\sigma_{min} \\ge \\epsilon`.
+    :math:`\sigma_{min} \ge \epsilon`.
 
     Parameters
     ----------
     J : ndarray, shape (..., 2, n)
     threshold : float
-        :math:`\\epsilon` [m/rad].
+        :math:`\epsilon` [m/rad].
     largest : float
-        :math:`\\lambda_{max}^2` [m²/rad²].
+        :math:`\lambda_{max}^2` [m²/rad²].
 
     Returns
     -------
@@ -108,7 +108,7 @@ def singularity_damping(J: np.ndarray, threshold: float = 1e-2, largest: float =
 
 
 def null_projector(J: np.ndarray, J_pinv: np.ndarray) -> np.ndarray:
-    """:math:`I - J^\\# J`, shape ``(..., n, n)``."""
+    r""":math:`I - J^\# J`, shape ``(..., n, n)``."""
     n = J.shape[-1]
     product = (J_pinv[..., :, :, None] * J[..., None, :, :]).sum(-2)
     return np.eye(n) - product
@@ -116,7 +116,7 @@ def null_projector(J: np.ndarray, J_pinv: np.ndarray) -> np.ndarray:
 
 def task_priority(J1: np.ndarray, r1: np.ndarray, J2: np.ndarray, r2: np.ndarray,
                   damping2: float = 1e-4) -> np.ndarray:
-    """Two tasks, the first strictly above the second.
+    r"""Two tasks, the first strictly above the second.
 
     Parameters
     ----------
@@ -127,7 +127,7 @@ def task_priority(J1: np.ndarray, r1: np.ndarray, J2: np.ndarray, r2: np.ndarray
     J2 : ndarray, shape (..., m2, n)
     r2 : ndarray, shape (..., m2)
     damping2 : float
-        :math:`\\lambda^2` of the damped pseudoinverse of :math:`J_2 P_1`, which loses rank
+        :math:`\lambda^2` of the damped pseudoinverse of :math:`J_2 P_1`, which loses rank
         whenever task 2 contains task 1 (e.g. the avoiding point is the end effector).
 
     Returns

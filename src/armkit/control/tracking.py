@@ -159,16 +159,17 @@ class TrackingLaw:
         return gains
 
     def symbolic_errors(self, M, c, g, S, e, de, dqd, ddqd) -> IM:
-        """The torque from explicit matrices ``M, c, g, S`` and columns ``e, de, dqd, ddqd``."""
+        """Return the torque from matrices ``M, c, g, S`` and columns ``e, de, dqd, ddqd``."""
         col = sp.Matrix
         terms = _Terms(col(M), col(c), col(g), col(S), col(e), col(de), col(dqd), col(ddqd),
                        mv=lambda A, v: A * v, kv=lambda K, v: K * v)
         return IM(self._torque(terms, self._symbolic_gains()))
 
     def symbolic(self, eom) -> IM:
-        """The torque as SymPy in ``q, dq`` and ``qd, dqd, ddqd`` for a model ``eom``
-        (:class:`~armkit.model.dynamics.EquationsOfMotion` or any record with
-        ``M, c, g, S`` in the joint symbols).
+        """Return the torque as SymPy in ``q, dq`` and ``qd, dqd, ddqd`` for a model ``eom``.
+
+        ``eom`` is an :class:`~armkit.model.dynamics.EquationsOfMotion` or any record with
+        ``M, c, g, S`` in the joint symbols.
         """
         n = self.n
         q, dq, _ = joint_symbols(n)
@@ -196,8 +197,9 @@ class TrackingLaw:
 
 @dataclass(frozen=True)
 class FeedbackLinearization(TrackingLaw):
-    r"""Feedback linearization (computed torque): the closed loop is
-    :math:`\ddot e + K_D\dot e + K_P e = 0` when the model is exact.
+    r"""Feedback linearization (computed torque).
+
+    The closed loop is :math:`\ddot e + K_D\dot e + K_P e = 0` when the model is exact.
     """
 
     key: ClassVar[str] = "fbl"
@@ -211,7 +213,8 @@ class FeedbackLinearization(TrackingLaw):
 
 @dataclass(frozen=True)
 class PadenPanja(TrackingLaw):
-    r"""The Lyapunov-based globally convergent law (Paden and Panja, 1988):
+    r"""The Lyapunov-based globally convergent law (Paden and Panja, 1988).
+
     :math:`V = \tfrac12\dot e^T M\dot e + \tfrac12 e^T K_P e` has
     :math:`\dot V = -\dot e^T K_D \dot e \le 0` thanks to the skew-symmetry of
     :math:`\dot M - 2S`.
@@ -229,8 +232,10 @@ class PadenPanja(TrackingLaw):
 
 @dataclass(frozen=True)
 class SlotineLi(TrackingLaw):
-    r"""Slotine--Li passivity-based law; ``Lambda`` defaults to :math:`K_D^{-1}K_P`, which
-    makes its PD part :math:`K_D s = K_D\dot e + K_P e` equal to the other laws'.
+    r"""Slotine--Li passivity-based law.
+
+    ``Lambda`` defaults to :math:`K_D^{-1}K_P`, which makes its PD part
+    :math:`K_D s = K_D\dot e + K_P e` equal to the other laws'.
     """
 
     Lambda: IM | None = None
@@ -256,8 +261,9 @@ class SlotineLi(TrackingLaw):
 
 @dataclass(frozen=True)
 class PDGravity(TrackingLaw):
-    """PD on the tracking error plus gravity compensation (no feedforward: tracking is
-    only approximate; exact for set-point regulation).
+    """PD on the tracking error plus gravity compensation.
+
+    No feedforward: tracking is only approximate; exact for set-point regulation.
     """
 
     key: ClassVar[str] = "pd-gravity"
@@ -281,7 +287,8 @@ def make_law(key: str, Kp: Any, Kd: Any, n: int, **options: Any) -> TrackingLaw:
 
 
 def fbl_minus_glb(M, S, e: Sequence, de: Sequence, Kp: IM, Kd: IM) -> IM:
-    r"""The torque difference in general form,
+    r"""Return the torque difference of the two laws in general form.
+
     :math:`\Delta u = (M - I)(K_D\dot e + K_P e) - S(q, \dot q)\,\dot e`.
 
     It follows from :math:`c = S\dot q` and :math:`S\dot q - S\dot q_d = -S\dot e`; the

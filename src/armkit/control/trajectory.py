@@ -1,5 +1,7 @@
-r"""Desired joint trajectories :math:`q_d(t)` given as expressions of time, with their
-exact derivatives :math:`\dot q_d(t)`, :math:`\ddot q_d(t)` and batched numeric samples.
+r"""Desired joint trajectories :math:`q_d(t)` given as expressions of time.
+
+With their exact derivatives :math:`\dot q_d(t)`, :math:`\ddot q_d(t)` and batched
+numeric samples.
 
 Examples
 --------
