@@ -1,5 +1,7 @@
-r"""Simulating a robot under holonomic constraints, two independent ways, and a hybrid
-force/velocity controller on its reduced model.
+r"""Simulate a robot under holonomic constraints and a hybrid force/velocity controller.
+
+The robot is simulated two independent ways; the hybrid force/velocity controller acts
+on its reduced model.
 
 * :func:`simulate_reduced` integrates the reduced model in :math:`(q, v)`:
   :math:`\dot q = F(q) v`, :math:`F^T M F\,\dot v = F^T(u - c - g - M\dot F v)`
@@ -220,7 +222,7 @@ class HybridResult:
 
 
 def hybrid_torque(model: ConstrainedModel, v_desired, lam_desired, Kv: np.ndarray) -> Torque:
-    """The control law of the module docstring as ``u(t, q, dq)``.
+    """Return the control law of the module docstring as ``u(t, q, dq)``.
 
     ``v_desired(t)`` returns ``(v_d, dv_d)``; ``lam_desired(t)`` returns λ_d.
     """

@@ -1,10 +1,10 @@
-"""Obstacle-avoidance episodes: a batched simulator and a one-episode reference.
+r"""Obstacle-avoidance episodes: a batched simulator and a one-episode reference.
 
 A sampled control loop at period ``dt``: at each sample the true robot–obstacle
 clearance is checked (collision), then arrival at B, lack of progress (stuck) and the
 time limit; otherwise the sensor reads, the controller updates its obstacle estimate,
-computes :math:`\\dot q` and holds it for one period (zero-order hold, so the joint
-motion :math:`q_{k+1} = q_k + \\dot q_k\\,dt` is exact).
+computes :math:`\dot q` and holds it for one period (zero-order hold, so the joint
+motion :math:`q_{k+1} = q_k + \dot q_k\,dt` is exact).
 
 :func:`simulate_batch` steps every episode of a batch together, all arrays carrying the
 episode as their leading axis, and drops finished episodes as it goes.
@@ -41,7 +41,7 @@ METRICS = (
 
 
 class EpisodeMetrics(NamedTuple):
-    """Metrics of a set of episodes, one entry per episode.
+    r"""Metrics of a set of episodes, one entry per episode.
 
     Attributes
     ----------
@@ -62,10 +62,10 @@ class EpisodeMetrics(NamedTuple):
     switches : int
         Changes of the law's mode (see :class:`armkit.control.avoidance.Command`).
     max_dq_jump : float
-        Largest :math:`\\lVert \\dot q_k - \\dot q_{k-1} \\rVert_\\infty` [rad/s];
+        Largest :math:`\lVert \dot q_k - \dot q_{k-1} \rVert_\infty` [rad/s];
         ``_at_switch`` over samples where the mode changed, ``_smooth`` elsewhere.
     max_dq : float
-        Largest commanded :math:`|\\dot q_i|` [rad/s] (never above the limit).
+        Largest commanded :math:`|\dot q_i|` [rad/s] (never above the limit).
     avoid_time : float
         Time spent in the avoidance mode [s].
     blind_near : bool

@@ -137,7 +137,7 @@ class Scenario:
         return int(round(self.T / self.dt))
 
     def controller(self, name: str) -> AvoidanceController:
-        """The controller labelled ``name``."""
+        """Return the controller labelled ``name``."""
         for controller in self.controllers:
             if controller.name == name:
                 return controller
@@ -196,7 +196,7 @@ def sample_obstacles(scenario: Scenario, episodes: np.ndarray | range) -> Obstac
 # reading the spec
 # ------------------------------------------------------------------------------------------
 def _number(table: Table, key: str, default, **checks) -> float:
-    """A number that may be an expression of the declared ``[params]``."""
+    """Read a number that may be an expression of the declared ``[params]``."""
     if key not in table:
         return default
     value = table.spec.numeric(table.expr(key))

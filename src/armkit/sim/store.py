@@ -32,7 +32,7 @@ class StoreError(ArmkitError, OSError):
 
 
 def sweep_id(scenario: Scenario) -> str:
-    """A stable id of the sweep: SHA-256 of the scenario without its episode counts."""
+    """Return a stable id of the sweep: SHA-256 of the scenario without its episode counts."""
     config = dataclasses.asdict(scenario)
     for key in ("episodes", "chunk", "quick_episodes", "solve_episodes"):
         config.pop(key, None)
@@ -107,7 +107,7 @@ class SweepStore:
         return np.array([r[0] for r in rows], dtype=np.int64)
 
     def count(self, sweep: str) -> int:
-        """Number of rows of ``sweep``."""
+        """Return the number of rows of ``sweep``."""
         return self.connection.execute("SELECT COUNT(*) FROM episodes WHERE sweep = ?",
                                        (sweep,)).fetchone()[0]
 
@@ -126,7 +126,7 @@ class SweepStore:
         rows = []
         for i, episode in enumerate(episodes):
             row: list = [sweep, int(episode), controller]
-            for name, column in zip(COLUMNS, values):
+            for name, column in zip(COLUMNS, values, strict=True):
                 v = column[i]
                 row.append(int(v) if name in _INTEGER else
                            (float(v) if np.isfinite(v) else None))
@@ -153,7 +153,7 @@ class SweepStore:
         for row in self.connection.execute(query, params):
             table = out.setdefault(row[0], {name: [] for name in ("episode",) + COLUMNS})
             table["episode"].append(row[1])
-            for name, value in zip(COLUMNS, row[2:]):
+            for name, value in zip(COLUMNS, row[2:], strict=True):
                 table[name].append(np.nan if value is None else value)
         wanted = list(controllers) if controllers is not None else list(out)
         result = {}

@@ -70,7 +70,7 @@ def run_chunk(scenario: Scenario, chunk: Chunk) -> ChunkResult:
 
 def plan(store: SweepStore, sweep: str, scenario: Scenario, episodes: int, chunk_size: int
          ) -> list[Chunk]:
-    """The chunks still missing from the store for episodes ``0 .. episodes - 1``."""
+    """Return the chunks still missing from the store for episodes ``0 .. episodes - 1``."""
     chunks = []
     for controller in scenario.controllers:
         done = store.done(sweep, controller.name, episodes)
@@ -213,6 +213,6 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
 
 def summarize(store: SweepStore, sweep: str, scenario: Scenario, episodes: int
               ) -> dict[str, dict]:
-    """Aggregated metrics per controller from the stored rows of episodes below ``episodes``."""
+    """Aggregate metrics per controller from the stored rows of episodes below ``episodes``."""
     data = store.load(sweep, limit=episodes, controllers=[c.name for c in scenario.controllers])
     return {name: aggregate(columns) for name, columns in data.items()}

@@ -26,8 +26,9 @@ IM = sp.ImmutableMatrix
 
 
 def christoffel_factor(M: sp.MatrixBase, q: Sequence[sp.Symbol], dq: Sequence[sp.Symbol]) -> IM:
-    r"""The Christoffel factorization :math:`S_{kj} = \sum_i c_{kij}\dot q_i` of any
-    inertia matrix ``M(q)`` (e.g. one written in dynamic coefficients).
+    r"""Return the Christoffel factorization :math:`S_{kj} = \sum_i c_{kij}\dot q_i`.
+
+    ``M(q)`` may be any inertia matrix (e.g. one written in dynamic coefficients).
     """
     n = len(q)
     M = sp.Matrix(M)
@@ -51,7 +52,7 @@ def _fused(matrices, groups, fixed) -> Callable:
     def evaluate(*arrays):
         arrays = [np.asarray(a, dtype=float) for a in arrays]
         batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        columns = [a[..., i] for a, size in zip(arrays, sizes) for i in range(size)]
+        columns = [a[..., i] for a, size in zip(arrays, sizes, strict=True) for i in range(size)]
         out = np.empty(batch + (len(entries),))
         for i, v in enumerate(func(*columns)):
             out[..., i] = v
@@ -111,7 +112,10 @@ class ParametricModel:
                                _fused([M, c, g, S], [q, dq, theta], fixed))
 
     def bind(self, values: np.ndarray | None = None) -> "BoundModel":
-        """The model at parameter values (shape ``(p,)`` or ``batch + (p,)``; default nominal)."""
+        """Return the model at parameter values (shape ``(p,)`` or ``batch + (p,)``).
+
+        By default the parameters are nominal.
+        """
         values = self.nominal if values is None else np.asarray(values, dtype=float)
         return BoundModel(self, values)
 
@@ -235,8 +239,9 @@ work unbounded (ex5 with ``K_P = 1e12`` would need about 6e7)."""
 
 
 def gain_rate(Kp, Kd) -> float:
-    r"""The part of :func:`fastest_rate` that the gains alone give [1/s]:
-    :math:`\max(|\lambda(K_D)|, \sqrt{|\lambda(K_P)|})` (a lower bound on it, known
+    r"""Return the part of :func:`fastest_rate` that the gains alone give [1/s].
+
+    That is :math:`\max(|\lambda(K_D)|, \sqrt{|\lambda(K_P)|})` (a lower bound on it, known
     without the model).
 
     >>> gain_rate(100 * np.eye(2), 20 * np.eye(2))
@@ -250,8 +255,9 @@ def gain_rate(Kp, Kd) -> float:
 
 
 def rk4_work(rate: float, T: float, dt: float) -> tuple[int, int]:
-    """``(substeps per step, total RK4 steps)`` for a closed loop as fast as ``rate``
-    [1/s] simulated over ``T`` with step ``dt`` [s].
+    """Return ``(substeps per step, total RK4 steps)`` for a closed loop of rate ``rate``.
+
+    The loop, as fast as ``rate`` [1/s], is simulated over ``T`` with step ``dt`` [s].
 
     >>> rk4_work(1e6, 4.0, 1e-3)
     (1000, 4000000)
@@ -262,7 +268,9 @@ def rk4_work(rate: float, T: float, dt: float) -> tuple[int, int]:
 
 def fastest_rate(plant, laws: Sequence[TrackingLaw], trajectory: JointTrajectory, T: float,
                  q0: np.ndarray) -> float:
-    r"""A bound on the fastest closed-loop rate [1/s]: the largest of
+    r"""Return a bound on the fastest closed-loop rate [1/s].
+
+    The bound is the largest of
     :math:`|\lambda(M^{-1}K_D)|`, :math:`\sqrt{|\lambda(M^{-1}K_P)|}`, :math:`|\lambda(K_D)|`,
     :math:`\sqrt{|\lambda(K_P)|}` with the true M along :math:`q_d(t)` and at ``q0``.
 
@@ -389,8 +397,10 @@ def simulate_tracking(plant, controller: ParametricModel, cases: Sequence[Tracki
 
 
 def perturbation_factors(spec_value, p: int) -> np.ndarray:
-    """Relative factors ``1 + delta_i`` for ``p`` parameters: a scalar ``delta`` gives
-    alternating signs ``(+delta, -delta, +delta, ...)``; a list gives each ``delta_i``.
+    """Return relative factors ``1 + delta_i`` for ``p`` parameters.
+
+    A scalar ``delta`` gives alternating signs ``(+delta, -delta, +delta, ...)``; a list
+    gives each ``delta_i``.
 
     Examples
     --------
