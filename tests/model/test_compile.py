@@ -158,3 +158,30 @@ def test_derivation_cache_round_trip(tmp_path, monkeypatch):
     assert cache_module.content_key(other) != cache_module.content_key(robot)
     stored[0].write_bytes(b"not a pickle")  # a damaged entry is derived again
     assert cache_module.cached_dynamics(robot, min_seconds=10.0).M == first.M
+
+
+def test_one_state_kernel_agrees_and_other_inputs_go_the_general_way():
+    x, y = sp.symbols("x y")
+    matrix = sp.Matrix([[sp.cos(2 * x - y) * y, sp.sin(x + 3 * y)], [x**2, sp.cos(x)]])
+    f = compile_matrix(matrix, [(x, y), (y,)], backend="numba")
+    rng = np.random.default_rng(5)
+    batch = rng.uniform(-4, 4, (9, 2)), rng.uniform(-4, 4, (9, 1))
+    expected = f(*batch)
+    first = f(batch[0][0].copy(), batch[1][0].copy())  # compiles the one-state kernel
+    assert f._one_ready
+    np.testing.assert_allclose(first, expected[0], rtol=1e-14, atol=1e-14)
+    for k in range(9):
+        np.testing.assert_allclose(f(batch[0][k].copy(), batch[1][k].copy()), expected[k],
+                                   rtol=1e-14, atol=1e-14)
+    a, b = batch[0][3], batch[1][3]
+    readonly = a.copy()
+    readonly.flags.writeable = False
+    strided = np.repeat(a, 2)[::2]
+    for args in [(a.tolist(), b), (readonly, b), (strided, b), (a.astype(np.float32), b),
+                 (a, b.tolist())]:
+        np.testing.assert_allclose(f(*args), expected[3], rtol=1e-6, atol=1e-6)
+    with pytest.raises(ValueError, match="last axis 2"):
+        f(np.zeros(3), np.zeros(1))
+    with pytest.raises(ValueError, match="expected 2 input arrays"):
+        f(np.zeros(2))
+    assert f(np.zeros(2), np.zeros(1)).shape == (2, 2)

@@ -37,6 +37,7 @@ from armkit.model.cache import _write_atomic, cache_dir
 from armkit.model.numeric import substitute
 
 Backend = Literal["auto", "numba", "numpy"]
+_FLOAT = np.dtype(np.float64)
 PARALLEL_MIN_BATCH = 4096
 """Batches at least this large are split over threads (the kernels release the GIL)."""
 
@@ -129,38 +130,57 @@ def _generate(entries, printer) -> _Code:
 _TRIG_BLOCK = 256
 """States per block whose joint-angle sines and cosines are computed in one vectorized pass."""
 
-_TRIG_SOURCE = '''
+_TRIG_CORE = """\
+k = math.floor(v * 0.6366197723675814 + 0.5)
+r = ((v - k * 1.57079632673412561417) - k * 6.07710050630396597660e-11
+     - k * 2.02226624871116645580e-21)
+z = r * r
+sn = r + (z * r) * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+     + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
+     + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))))
+cs = 1.0 - (0.5 * z - (z * z) * (4.16666666666666019037e-02
+     + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
+     + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
+     + z * -1.13596475577881948265e-11))))))
+n = numpy.int64(k)
+a = cs if n & 1 else sn
+b = sn if n & 1 else cs
+"""
+"""sin and cos of ``v``: Cody-Waite reduction by pi/2 and fdlibm's kernel polynomials
+(within 2 ulp of libm); the sine is ``-a if n & 2 else a``, the cosine ``-b if (n + 1) & 2
+else b``."""
+
+
+def _indent(text: str, spaces: int) -> str:
+    return "".join(" " * spaces + line + "\n" for line in text.splitlines())
+
+
+_TRIG_SOURCE = f'''
 def _trig(x, s, c):
-    # sin and cos of x[i] into s[i], c[i]: Cody-Waite reduction by pi/2 and fdlibm's
-    # kernel polynomials (within 2 ulp of libm), branch-free so LLVM vectorizes the loop;
+    # sin and cos of x[i] into s[i], c[i], branch-free so LLVM vectorizes the loop;
     # |x| > 1e5, inf and nan fall back to libm.
     for i in range(x.shape[0]):
         v = x[i]
-        k = math.floor(v * 0.6366197723675814 + 0.5)
-        r = ((v - k * 1.57079632673412561417) - k * 6.07710050630396597660e-11
-             - k * 2.02226624871116645580e-21)
-        z = r * r
-        sn = r + (z * r) * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
-             + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
-             + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))))
-        cs = 1.0 - (0.5 * z - (z * z) * (4.16666666666666019037e-02
-             + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
-             + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
-             + z * -1.13596475577881948265e-11))))))
-        n = numpy.int64(k)
-        a = cs if n & 1 else sn
-        b = sn if n & 1 else cs
+{_indent(_TRIG_CORE, 8)}\
         s[i] = -a if n & 2 else a
         c[i] = -b if (n + 1) & 2 else b
     for i in range(x.shape[0]):
         if not abs(x[i]) <= 1e5:
             s[i] = math.sin(x[i])
             c[i] = math.cos(x[i])
+
+
+def _trig1(v):
+    # (sin v, cos v) of one angle, the same arithmetic as _trig
+    if not abs(v) <= 1e5:
+        return math.sin(v), math.cos(v)
+{_indent(_TRIG_CORE, 4)}\
+    return (-a if n & 2 else a), (-b if (n + 1) & 2 else b)
 '''
 
 
 def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
-                   trig: Sequence[tuple[int, int]] = ()) -> str:
+                   trig: Sequence[tuple[int, int]] = (), shape: tuple[int, ...] = (1,)) -> str:
     """Source of the generated module.
 
     ``trig``: the inputs ``(k, i)`` whose ``cos``/``sin`` the scalar code reads as
@@ -174,6 +194,16 @@ def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
     vbody = [f"{name} = {value}" for name, value in numpy_code.statements]
     vbody += [f"out[:, {i}] = {value}" for i, value in enumerate(numpy_code.outputs)]
     vinner = "\n".join("    " + line for line in vloads + vbody)
+    # one state: 1-D inputs, the output in the matrix's own shape, scalar sin/cos from the
+    # same polynomials as the block routine
+    sloads = [f"_a{k}_{i} = a{k}[{i}]" for k, size in enumerate(sizes) for i in range(size)]
+    sloads += [f"_s{k}_{i}, _c{k}_{i} = _trig1(_a{k}_{i})" for k, i in trig]
+    cells = [", ".join(map(str, np.unravel_index(i, shape))) for i in range(len(code.outputs))]
+    sbody = [f"out[{cell}] = {value}" for cell, value in zip(cells, code.outputs)]
+    check = " or ".join(f"a{k}.shape[0] != {size}" for k, size in enumerate(sizes))
+    sloads = [f"if {check} or out.shape != {tuple(shape)}:",
+              "    raise ValueError('wrong input length or output shape')"] + sloads
+    single = "\n".join("    " + line for line in sloads + body[:len(code.statements)] + sbody)
     if trig:
         head = ["_n = out.shape[0]",
                 f"_t = numpy.empty(({2 * len(trig)}, min(_n, {_TRIG_BLOCK})))",
@@ -187,7 +217,8 @@ def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
         inner = "\n".join(["    " + line for line in head]
                           + ["            " + line for line in loads + tloads + body])
         loop = f"def loop({args}):\n{inner}\n\n\n"
-        jit_trig = "    _trig = numba.njit(cache=True, nogil=True, fastmath={'contract'})(_trig)\n"
+        jit_trig = ("    _trig = numba.njit(cache=True, nogil=True, fastmath={'contract'})(_trig)\n"
+                    "    _trig1 = numba.njit(cache=True, nogil=True, fastmath={'contract'})(_trig1)\n")
     else:
         inner = "\n".join("        " + line for line in loads + body)
         loop = f"def loop({args}):\n    for _b in range(out.shape[0]):\n{inner}\n\n\n"
@@ -197,11 +228,14 @@ def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
             f"def vectorized({args}):\n{vinner}\n\n\n"
             + (_TRIG_SOURCE.lstrip("\n") + "\n\n" if trig else "")
             + loop
+            + f"def single({args}):\n{single}\n\n\n"
             + f"try:\n    import numba\n{jit_trig}"
             f"    serial = numba.njit(cache=True, nogil=True,\n"
             f"                        fastmath={{'contract', 'reassoc', 'nsz', 'arcp'}})(loop)\n"
+            f"    one = numba.njit(cache=True, nogil=True,\n"
+            f"                     fastmath={{'contract', 'reassoc', 'nsz', 'arcp'}})(single)\n"
             f"except (ImportError, RuntimeError):  # no numba, or no file to cache in\n"
-            f"    serial = None\n")
+            f"    serial = one = None\n")
 
 
 class _MemoryLoader(importlib.abc.SourceLoader):
@@ -266,12 +300,19 @@ class CompiledFunction:
     operations: int
     _module: object = field(repr=False)
     _entry: Callable = field(init=False, repr=False)
+    _one: Callable | None = field(init=False, repr=False)
     _width: int = field(init=False, repr=False)
+    _vectors: tuple = field(init=False, repr=False)
+    _one_ready: bool = field(init=False, repr=False, default=False)
 
     def __post_init__(self):
-        entry = self._module.serial if self.backend == "numba" else self._module.vectorized
+        numba_backend = self.backend == "numba"
+        entry = self._module.serial if numba_backend else self._module.vectorized
         object.__setattr__(self, "_entry", entry)
+        object.__setattr__(self, "_one", getattr(self._module, "one", None)
+                           if numba_backend else None)
         object.__setattr__(self, "_width", int(np.prod(self.shape, dtype=np.int64)))
+        object.__setattr__(self, "_vectors", tuple((size,) for size in self.sizes))
 
     def __call__(self, *arrays, out: np.ndarray | None = None) -> np.ndarray:
         """Evaluate at a state or a batch of states.
@@ -285,6 +326,18 @@ class CompiledFunction:
             (reusing one buffer across calls saves allocating, and first touching, the
             result each time).
         """
+        if self._one_ready and out is None:  # one state: the low-latency kernel
+            result = np.empty(self.shape)
+            try:
+                self._one(*arrays, result)
+                return result
+            except (TypeError, ValueError):  # other types or a wrong length: see below
+                pass
+        elif self._one is not None and out is None and arrays and type(
+                arrays[0]) is np.ndarray and arrays[0].ndim == 1:
+            result = self._first_state(arrays)
+            if result is not None:
+                return result
         if len(arrays) != len(self.sizes):
             raise ValueError(f"expected {len(self.sizes)} input arrays, got {len(arrays)}")
         values = [np.asarray(a, dtype=float) for a in arrays]
@@ -326,6 +379,23 @@ class CompiledFunction:
                 job.result()
         else:
             self._entry(*flat, out)
+        return result
+
+    def _first_state(self, arrays) -> np.ndarray | None:
+        """The first call of the one-state kernel, or None when ``arrays`` are not exactly
+        what it takes (1-D, C-contiguous, writable float64 of the input sizes). It compiles
+        (or loads) the kernel for these types and stops it compiling, so that afterwards
+        any other types raise TypeError at once and go the general way."""
+        result = np.empty(self.shape)
+        if len(arrays) != len(self._vectors):
+            return None
+        for a, vector in zip(arrays, self._vectors):
+            if not (type(a) is np.ndarray and a.shape == vector and a.dtype == _FLOAT
+                    and a.flags.c_contiguous and a.flags.writeable):
+                return None
+        self._one(*arrays, result)
+        self._one.disable_compile()
+        object.__setattr__(self, "_one_ready", True)
         return result
 
     @property
@@ -409,7 +479,7 @@ def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp
                         [e.xreplace(trig_names) for e in outputs]),
                        PythonCodePrinter({"fully_qualified_modules": True}))
     vector = _generate((statements, outputs), NumPyPrinter({"fully_qualified_modules": True}))
-    source = _kernel_source(scalar, vector, sizes, used)
+    source = _kernel_source(scalar, vector, sizes, used, tuple(shape))
     module = _load(source, on_disk=backend == "numba")
     if backend == "numba" and module.serial is None:
         backend = "numpy"
