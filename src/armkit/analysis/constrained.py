@@ -43,7 +43,7 @@ FACTOR_MAX_OPS = 50
 
 
 def as_expr(value) -> sp.Expr:
-    """A SymPy number for a Python number; SymPy objects unchanged (never parses text)."""
+    """Return a SymPy number for a Python number; SymPy objects unchanged (never parses text)."""
     if isinstance(value, sp.Basic):
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -61,8 +61,9 @@ def _ugliness(expr: sp.Expr) -> int:
 
 
 def pythagoras(expr: sp.Expr) -> sp.Expr:
-    """Replace even powers of cosines by powers of ``1 - sin**2`` (a cheap canonical form
-    in which ``sin**2 + cos**2`` cancels after expansion).
+    """Replace even powers of cosines by powers of ``1 - sin**2``.
+
+    This is a cheap canonical form in which ``sin**2 + cos**2`` cancels after expansion.
 
     >>> x = sp.Symbol("x")
     >>> sp.expand(pythagoras(sp.sin(x)**2 + sp.cos(x)**2))
@@ -78,7 +79,7 @@ def pythagoras(expr: sp.Expr) -> sp.Expr:
 
 
 def tidy(expr: sp.Expr, depth: int = 0) -> sp.Expr:
-    """A compact, textbook-friendly equivalent of ``expr`` with bounded effort.
+    """Return a compact, textbook-friendly equivalent of ``expr`` with bounded effort.
 
     Candidates are the collected/trigsimp form of :func:`armkit.model.simplify.compact`
     (small inputs), the collected form after :func:`pythagoras`, their factorizations
@@ -296,8 +297,10 @@ def vector_symbols(prefix: str, k: int) -> tuple[sp.Symbol, ...]:
 
 
 def __getattr__(name: str):
-    """Re-export the reduced dynamics (:mod:`armkit.analysis.constrained_reduced`) lazily,
-    so that both modules can be imported first."""
+    """Re-export the reduced dynamics (:mod:`armkit.analysis.constrained_reduced`) lazily.
+
+    So that both modules can be imported first.
+    """
     if name in ("ReducedDynamics", "reduced_dynamics"):
         from armkit.analysis import constrained_reduced
 

@@ -1,4 +1,6 @@
-"""Comparing a constrained-dynamics ``[reference]`` (answers stated elsewhere) with a
+"""Compare a constrained-dynamics ``[reference]`` with a study.
+
+The ``[reference]`` holds answers stated elsewhere; the study is a
 :class:`~armkit.analysis.constrained_study.Study`. Never used to adjust a computation.
 
 Answers that depend on D (det, inverse, E, F, M F, reduced inertia) are checked against

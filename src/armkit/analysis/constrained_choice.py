@@ -172,7 +172,7 @@ def choose_completion(robot: Robot, constraints: Constraints, samples: np.ndarra
 def describe_rows(robot: Robot | None, constraints: Constraints, D: sp.MatrixBase,
                   values: Mapping[sp.Symbol, float], rng: np.random.Generator
                   ) -> tuple[str, ...]:
-    """What each row of a given D means (a candidate velocity up to a constant factor)."""
+    """Describe what each row of a given D means (a candidate velocity up to a constant factor)."""
     D = sp.Matrix(D)
     cands = candidates(robot, constraints) if robot is not None else []
     q = constraints.q
@@ -196,8 +196,9 @@ def describe_rows(robot: Robot | None, constraints: Constraints, D: sp.MatrixBas
 
 
 def nullspace_completion(constraints: Constraints) -> IM | None:
-    r"""For n - m = 1: the row of cofactors :math:`N` with :math:`A N^T = 0`, so that
-    :math:`\det [A; N] = \|N\|^2 > 0` wherever A has full rank; ``None`` otherwise.
+    r"""For n - m = 1, return the row of cofactors :math:`N` with :math:`A N^T = 0`.
+
+    Then :math:`\det [A; N] = \|N\|^2 > 0` wherever A has full rank; ``None`` otherwise.
 
     >>> q1, q2 = sp.symbols("q1 q2")
     >>> from armkit.analysis.constrained import holonomic_constraints

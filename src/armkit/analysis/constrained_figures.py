@@ -20,8 +20,9 @@ FLOOR = 1e-17
 
 
 def plot_comparison(reduced, full, path: Path) -> Path:
-    """Joint angles, constraint forces, constraint drift and energy balance of the two
-    integrations of the same motion.
+    """Plot joint angles, constraint forces, constraint drift and energy balance.
+
+    The two integrations of the same motion are compared.
     """
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), constrained_layout=True)
     ax = axes[0, 0]
@@ -88,8 +89,10 @@ def plot_hybrid(result, path: Path) -> Path:
 
 def plot_singular_map(samples: np.ndarray, measure: np.ndarray, singular_q, path: Path,
                       axes_index: tuple[int, int] = (0, 1)) -> Path:
-    """Sampled configurations on h(q) = 0 in a joint-angle plane, coloured by the
-    conditioning of [A; D]; configurations where it is singular are marked.
+    """Plot sampled configurations on h(q) = 0 in a joint-angle plane.
+
+    They are coloured by the conditioning of [A; D]; configurations where it is singular
+    are marked.
     """
     i, j = axes_index
 

@@ -1,5 +1,7 @@
-r"""Numeric constrained dynamics: the same quantities as :mod:`armkit.analysis.constrained`,
-evaluated with NumPy at given states (batched where the compiled functions allow).
+r"""Numeric constrained dynamics.
+
+The same quantities as :mod:`armkit.analysis.constrained`, evaluated with NumPy at given
+states (batched where the compiled functions allow).
 
 ``E`` and ``F`` are obtained by inverting :math:`[A; D]` numerically and
 :math:`\dot F = -[A; D]^{-1}\,[\dot A; \dot D]\,F`, so no large symbolic inverse is compiled.
@@ -22,8 +24,9 @@ from armkit.model.symbols import joint_symbols
 
 
 def compiled(matrix, groups, params=None, what: str = "expression"):
-    """Like :func:`armkit.model.numeric.numeric_function` (batched, checked), with a fast
-    path for one state (1-D inputs), as simulations call it thousands of times.
+    """Compile like :func:`armkit.model.numeric.numeric_function` (batched, checked).
+
+    With a fast path for one state (1-D inputs), as simulations call it thousands of times.
     """
     batched = numeric_function(matrix, groups, params=params, what=what)
     m = sp.Matrix(substitute(sp.Matrix(matrix), params))
@@ -77,8 +80,9 @@ class NumericConstraints:
 
     def project(self, q_guess: np.ndarray, *, tol: float = 1e-12, max_iter: int = 100
                 ) -> np.ndarray:
-        """The configuration on :math:`h(q) = 0` nearest ``q_guess`` (Gauss-Newton with
-        minimum-norm steps).
+        """Return the configuration on :math:`h(q) = 0` nearest ``q_guess``.
+
+        Gauss-Newton with minimum-norm steps.
 
         Raises
         ------

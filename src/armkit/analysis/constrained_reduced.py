@@ -1,5 +1,7 @@
-r"""The reduced dynamics of a completed constraint set (see :mod:`armkit.analysis.constrained`
-for the procedure and the sign convention :math:`M\ddot q + c + g = u + A^T\lambda`).
+r"""The reduced dynamics of a completed constraint set.
+
+See :mod:`armkit.analysis.constrained` for the procedure and the sign convention
+:math:`M\ddot q + c + g = u + A^T\lambda`.
 
 Every quantity is kept as a tidy polynomial numerator over a power of
 :math:`\det [A; D]`, which prints in the textbook form :math:`\frac{1}{\det}(\dots)`.
@@ -93,8 +95,9 @@ class ReducedDynamics:
 
     @cached_property
     def reduced_inertia_fraction(self) -> tuple[IM, sp.Expr]:
-        r"""``(numerator, denominator)`` of :math:`F^T M F` with common factors of the
-        numerator entries and :math:`\det^2` cancelled.
+        r"""Return ``(numerator, denominator)`` of :math:`F^T M F`.
+
+        Common factors of the numerator entries and :math:`\det^2` are cancelled.
         """
         num = self.reduced_inertia_numerator
         den = sp.factor(self.completion.det ** 2)
@@ -140,8 +143,10 @@ class ReducedDynamics:
 
     @cached_property
     def velocity_c_numerator(self) -> IM:
-        r""":math:`\det^p F^T c(q, F v)` with p = 3 for the model's c (quadratic in q̇),
-        p = 1 for the generic symbols (see :attr:`velocity_c_power`).
+        r"""Return :math:`\det^p F^T c(q, F v)`.
+
+        p = 3 for the model's c (quadratic in q̇), p = 1 for the generic symbols (see
+        :attr:`velocity_c_power`).
         """
         Fa = sp.Matrix(self.completion.F_adjugate)
         dq = joint_symbols(len(self.q))[1]
@@ -172,8 +177,10 @@ class ReducedDynamics:
 
     @cached_property
     def constraint_force_numerator(self) -> IM:
-        r""":math:`\det^4 \lambda`: :math:`\lambda = E^T(M(F\dot v + \dot F v) + c + g - u)`
-        over a common denominator (``dv`` left as a symbol), shape (m, 1).
+        r"""Return :math:`\det^4 \lambda`, shape (m, 1).
+
+        :math:`\lambda = E^T(M(F\dot v + \dot F v) + c + g - u)` over a common denominator
+        (``dv`` left as a symbol).
         """
         comp = self.completion
         det = comp.det

@@ -112,7 +112,7 @@ def _solvable(exprs: Sequence[sp.Expr]) -> bool:
 
 
 def _principal(value: sp.Expr) -> sp.Expr:
-    """A multiple of π brought into (-π, π]; anything else unchanged."""
+    """Bring a multiple of π into (-π, π]; anything else unchanged."""
     ratio = sp.nsimplify(value / sp.pi) if value.is_number else None
     if ratio is not None and ratio.is_Rational:
         wrapped = ratio - 2 * sp.floor((ratio + 1) / 2)
@@ -138,8 +138,10 @@ def _families_from_solutions(solutions, variables) -> list[Family]:
 
 
 def zero_set(expr: sp.Expr, q: Sequence[sp.Symbol]) -> tuple[list[Family], list[sp.Expr]]:
-    """The zero set of one expression: families solved per factor, and the factors SymPy
-    could not solve (within :data:`SOLVE_TIMEOUT`).
+    """Return the zero set of one expression.
+
+    That is the families solved per factor, and the factors SymPy could not solve (within
+    :data:`SOLVE_TIMEOUT`).
 
     >>> q1, q2, l = sp.symbols("q1 q2 l")
     >>> families, unsolved = zero_set(l * sp.sin(q2), (q1, q2))
@@ -161,15 +163,16 @@ def zero_set(expr: sp.Expr, q: Sequence[sp.Symbol]) -> tuple[list[Family], list[
 
 
 def zero_families(expr: sp.Expr, q: Sequence[sp.Symbol]) -> list[Family] | None:
-    """The families of :func:`zero_set`, or ``None`` when a factor was not solved."""
+    """Return the families of :func:`zero_set`, or ``None`` when a factor was not solved."""
     families, unsolved = zero_set(expr, q)
     return None if unsolved else families
 
 
 def rank_drop_families(A: sp.MatrixBase, q: Sequence[sp.Symbol]) -> tuple[list[sp.Expr],
                                                                          list[Family] | None]:
-    """The m x m minors of ``A`` and the families where they all vanish (``None``: not
-    solved symbolically).
+    """Return the m x m minors of ``A`` and the families where they all vanish.
+
+    The families are ``None`` when not solved symbolically.
     """
     A = sp.Matrix(A)
     m, n = A.shape
@@ -234,9 +237,11 @@ def _all_solutions(f, n_free, p, rng, starts: int = 12, limit: int = 4) -> list:
 
 
 def _full_q(family: Family, free_q, x, q, values) -> tuple[float, ...] | None:
-    """The whole configuration: the free joints at ``x`` and the family's joints at their
-    values, which may depend on the free joints (``q2 = -2 atan(tan q1)``); ``None`` when
-    a value is not a finite real number there (e.g. ``tan`` at π/2).
+    """Return the whole configuration, or ``None``.
+
+    The free joints are at ``x`` and the family's joints at their values, which may depend
+    on the free joints (``q2 = -2 atan(tan q1)``); ``None`` when a value is not a finite
+    real number there (e.g. ``tan`` at π/2).
     """
     free = dict(zip(free_q, (float(v) for v in x), strict=False))
     fixed = {}
@@ -273,13 +278,14 @@ def _holds(ops: Sequence[str], gaps: Sequence[float], margin: float = 1e-9) -> b
 
 
 def sample_symbol(symbol: sp.Symbol, rng: np.random.Generator) -> float:
-    """A random value: (0.1, 3) for positive symbols, (-3, 3) otherwise."""
+    """Draw a random value: (0.1, 3) for positive symbols, (-3, 3) otherwise."""
     return float(rng.uniform(0.1, 3.0) if symbol.is_positive else rng.uniform(-3.0, 3.0))
 
 
 def _solved_condition(conditions, symbols, inequalities=()):
-    """Solutions of the first condition for the symbol that appears in the most
-    inequalities: [(symbol, [(solution, compiled solution)])] (at most one entry).
+    """Solve the first condition for the symbol that appears in the most inequalities.
+
+    The result is [(symbol, [(solution, compiled solution)])] (at most one entry).
     """
     if not conditions:
         return []
@@ -300,7 +306,7 @@ def _solved_condition(conditions, symbols, inequalities=()):
 
 def region_condition(inequalities: Sequence[Inequality], symbol: sp.Symbol, value: sp.Expr
                      ) -> tuple[str, ...]:
-    """The inequalities after ``symbol = value``, without those that always hold.
+    """Return the inequalities after ``symbol = value``, without those that always hold.
 
     >>> l1, l2, k = sp.symbols("l1 l2 k", positive=True)
     >>> region_condition([(l1, "<", k), (k, "<", l1 + l2)], k, l2 - l1)
@@ -397,8 +403,10 @@ class Survey:
 
 def manifold_samples(project, n: int, rng: np.random.Generator, count: int = 300
                      ) -> np.ndarray:
-    """Configurations on the manifold: random guesses in [-π, π]^n projected by ``project``
-    (not wrapped: a constraint such as q1 + q2 + q3 = π/2 is not 2π-periodic).
+    """Sample configurations on the manifold.
+
+    Random guesses in [-π, π]^n projected by ``project`` (not wrapped: a constraint such
+    as q1 + q2 + q3 = π/2 is not 2π-periodic).
     """
     out = []
     for _ in range(count):

@@ -1,5 +1,7 @@
-"""The derivation of a constrained-dynamics :class:`~armkit.analysis.constrained_study.Study`
-as a solution sheet shows it (:class:`~armkit.results.Step` records, textbook LaTeX).
+"""The derivation of a constrained-dynamics study as a solution sheet shows it.
+
+The study is a :class:`~armkit.analysis.constrained_study.Study`; the derivation is made
+of :class:`~armkit.results.Step` records with textbook LaTeX.
 """
 
 from __future__ import annotations
@@ -23,8 +25,11 @@ GENERIC_C = re.compile(r"^c(\d+)$")
 
 
 def lx(value) -> str:
-    r"""Textbook LaTeX with ``dv`` as v-dot, ``lambda_i`` as λ_i and the generic velocity
-    terms ``c_i`` as :math:`c_i(q, \dot q)` (``c_2`` alone would read as cos q2)."""
+    r"""Return textbook LaTeX with ``dv`` as v-dot and ``lambda_i`` as λ_i.
+
+    The generic velocity terms ``c_i`` print as :math:`c_i(q, \dot q)` (``c_2`` alone
+    would read as cos q2).
+    """
     names = {}
     for s in getattr(value, "free_symbols", set()):
         match = GENERIC_C.match(s.name)
@@ -148,7 +153,7 @@ def _reduced_steps(red: ReducedDynamics, label: str, full: bool = True) -> list[
 
 
 def steps(study: Study) -> list[Step]:
-    """The derivation steps of a study."""
+    """Return the derivation steps of a study."""
     cons, comp = study.constraints, study.completion
     n, m = cons.n, cons.m
     out = [Step("Constraints", f"N = {n} joints and M = {m} scalar constraints "
