@@ -142,10 +142,10 @@ class HumanArm:
         if len(names) != len(self.PARAMETER_NAMES):
             raise ValueError(f"expected {len(self.PARAMETER_NAMES)} names "
                              f"{self.PARAMETER_NAMES}, got {len(names)}")
-        return dict(zip(names, self.values()))
+        return dict(zip(names, self.values(), strict=True))
 
     def robot(self, gravity: float | None = 9.81, *, symbolic: bool = True) -> Robot:
-        """The arm as a planar 2R chain in a vertical plane (gravity along ``-y``).
+        """Return the arm as a planar 2R chain in a vertical plane (gravity along ``-y``).
 
         Parameters
         ----------
@@ -157,7 +157,7 @@ class HumanArm:
         """
         names = self.PARAMETER_NAMES + ("g0",)
         symbols = {name: sp.Symbol(name, positive=True) for name in names}
-        values = dict(zip(names, self.values() + (gravity or 0.0,)))
+        values = dict(zip(names, self.values() + (gravity or 0.0,), strict=True))
         v = symbols if symbolic else {k: sp.Float(x) for k, x in values.items()}
         links = [PlanarLink("R", v["l1"], v["d1"], v["m1"], v["I1"]),
                  PlanarLink("R", v["l2"], v["d2"], v["m2"], v["I2"])]

@@ -31,7 +31,7 @@ SLOW_DERIVATION_S = 0.5
 
 
 def cache_dir() -> Path:
-    """The cache root: ``$ARMKIT_CACHE_DIR`` if set, else ``~/.cache/armkit``."""
+    """Return the cache root: ``$ARMKIT_CACHE_DIR`` if set, else ``~/.cache/armkit``."""
     root = os.environ.get("ARMKIT_CACHE_DIR")
     return Path(root) if root else Path.home() / ".cache" / "armkit"
 
@@ -53,7 +53,7 @@ _CODE: list = []
 
 
 def content_key(robot, *extra: str) -> str:
-    """A hex digest identifying the robot's dynamics (and ``extra`` strings)."""
+    """Return a hex digest identifying the robot's dynamics (and ``extra`` strings)."""
     digest = hashlib.sha256(CACHE_VERSION.encode())
     digest.update(_code_digest().encode())
     parts = [robot.form, repr(robot.joint_types), sp.srepr(robot.q), sp.srepr(robot.gravity),

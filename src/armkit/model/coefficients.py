@@ -1,6 +1,8 @@
-r"""Dynamic coefficients: a minimal set of parameter combinations :math:`a_i` in which
-M, c, g are linear, the model rewritten in them, and the regressor :math:`u = Y(q,\dot q,
-\ddot q)\,a` (De Luca's Robotics 2 slides, "Dynamic model" and "Identification").
+r"""Dynamic coefficients, the model rewritten in them, and the regressor.
+
+The coefficients are a minimal set of parameter combinations :math:`a_i` in which
+M, c, g are linear; the regressor is :math:`u = Y(q,\dot q, \ddot q)\,a` (De Luca's
+Robotics 2 slides, "Dynamic model" and "Identification").
 
 The algorithm reads the entries of M (upper triangle, row by row) and then g; every
 entry is split into kinematic functions (trigonometric terms, prismatic joint variables)
@@ -53,12 +55,12 @@ class DynamicCoefficients:
 
     def as_dict(self) -> dict[sp.Symbol, sp.Expr]:
         """``{a_i: definition}``."""
-        return dict(zip(self.symbols, self.definitions))
+        return dict(zip(self.symbols, self.definitions, strict=True))
 
     def values(self, params) -> dict[sp.Symbol, float]:
         """Numeric values of the ``a_i`` for the given parameter values (those that have one)."""
         out = {}
-        for symbol, definition in zip(self.symbols, self.definitions):
+        for symbol, definition in zip(self.symbols, self.definitions, strict=True):
             value = definition.subs(dict(params))
             if not value.free_symbols:
                 out[symbol] = float(value)
@@ -122,7 +124,7 @@ class _Basis:
             self.exprs.append(primitive.as_expr())
             symbols.append(sp.Symbol(f"a{len(self.polys)}", real=True))
             return content * symbols[-1]
-        return sum((w * s for w, s in zip(weights, symbols)), sp.Integer(0))
+        return sum((w * s for w, s in zip(weights, symbols, strict=True)), sp.Integer(0))
 
 
 @lru_cache(maxsize=32)

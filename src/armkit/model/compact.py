@@ -48,7 +48,7 @@ class Fourier:
 
     @staticmethod
     def constant(n: int, value: float) -> "Fourier":
-        """The constant ``value``."""
+        """Return the constant ``value``."""
         return Fourier(np.zeros((1, n), dtype=np.int64), np.array([float(value)]),
                        np.zeros(1))._combine()
 
@@ -126,12 +126,13 @@ class Fourier:
         return np.cos(phase) @ self.a + np.sin(phase) @ self.b
 
     def to_sympy(self, q, digits: int = 12) -> sp.Expr:
-        """The SymPy expression ``sum a cos(k.q) + b sin(k.q)``, coefficients rounded to
-        ``digits`` significant digits.
+        """Return the SymPy expression ``sum a cos(k.q) + b sin(k.q)``.
+
+        The coefficients are rounded to ``digits`` significant digits.
         """
         terms = []
-        for k, a, b in zip(self.k, self.a, self.b):
-            angle = sp.Add(*(int(ki) * qi for ki, qi in zip(k, q) if ki))
+        for k, a, b in zip(self.k, self.a, self.b, strict=True):
+            angle = sp.Add(*(int(ki) * qi for ki, qi in zip(k, q, strict=True) if ki))
             if a:
                 terms.append(_float(a, digits) * (sp.cos(angle) if angle != 0 else 1))
             if b:
@@ -144,8 +145,9 @@ def _float(value: float, digits: int) -> sp.Float:
 
 
 def from_sympy(expr: sp.Expr, q) -> Fourier:
-    """Convert a polynomial in ``cos``/``sin`` of integer combinations of ``q`` (plus
-    constants) with numeric coefficients into a :class:`Fourier` sum.
+    """Convert a trigonometric polynomial with numeric coefficients into a :class:`Fourier` sum.
+
+    The polynomial is in ``cos``/``sin`` of integer combinations of ``q`` (plus constants).
 
     Raises
     ------
@@ -210,7 +212,7 @@ def _matrix(expr_matrix, q) -> list[list[Fourier]]:
 
 def _dot(u, v) -> Fourier:
     out = u[0] * v[0]
-    for x, y in zip(u[1:], v[1:]):
+    for x, y in zip(u[1:], v[1:], strict=True):
         out = out + x * y
     return out
 
@@ -225,7 +227,7 @@ def _matmul(A, B) -> list[list[Fourier]]:
 
 
 def _transpose(A):
-    return [list(col) for col in zip(*A)]
+    return [list(col) for col in zip(*A, strict=True)]
 
 
 def _matvec(A, v) -> list[Fourier]:
@@ -233,7 +235,7 @@ def _matvec(A, v) -> list[Fourier]:
 
 
 def numeric_chain_inertia(robot) -> list[list[Fourier]]:
-    r"""The inertia matrix of a revolute DH chain whose parameters are all numeric.
+    r"""Return the inertia matrix of a revolute DH chain whose parameters are all numeric.
 
     Body ``i``'s Jacobian is written in frame ``i``: walking back from joint ``i`` to 1,
     :math:`T_i^{k-1} = T_i^{k}\,A_k^{-1}` gives the axis :math:`z_{k-1}` and the origin
@@ -289,13 +291,14 @@ def numeric_chain_inertia(robot) -> list[list[Fourier]]:
 
 
 def _by_angle(pairs, q) -> sp.Expr:
-    """``sum_p series_p * outer_p * inner_p`` collected by trigonometric term and then by
-    the ``outer`` factor: ``sum_k cos(k.q) sum_o o (sum a inner) + sin(k.q) (...)``, so
-    each angle and each outer factor (a joint velocity) is written once per term.
+    """Collect ``sum_p series_p * outer_p * inner_p`` by trigonometric term, then by ``outer``.
+
+    The result is ``sum_k cos(k.q) sum_o o (sum a inner) + sin(k.q) (...)``, so each angle
+    and each outer factor (a joint velocity) is written once per term.
     """
     groups: dict = {}
     for series, outer, inner in pairs:
-        for k, a, b in zip(series.k, series.a, series.b):
+        for k, a, b in zip(series.k, series.a, series.b, strict=True):
             key = tuple(int(x) for x in k)
             parts = groups.setdefault(key, ({}, {}))
             for index, value in ((0, a), (1, b)):
@@ -305,9 +308,9 @@ def _by_angle(pairs, q) -> sp.Expr:
                         sp.Mul(_float(value, 12), inner, evaluate=False))
     terms = []
     for key, parts in groups.items():
-        angle = sp.Add(*(ki * qi for ki, qi in zip(key, q) if ki))
+        angle = sp.Add(*(ki * qi for ki, qi in zip(key, q, strict=True) if ki))
         waves = ((sp.cos(angle) if angle != 0 else sp.Integer(1)), sp.sin(angle))
-        for wave, part in zip(waves, parts):
+        for wave, part in zip(waves, parts, strict=True):
             if part:  # built unevaluated: these products never simplify further
                 inside = sp.Add(*(sp.Add(*inner) if outer == 1 else
                                   sp.Mul(outer, sp.Add(*inner), evaluate=False)
@@ -344,7 +347,7 @@ def numeric_chain_dynamics(robot):
     for k in range(n):
         Ck = [[(dM(k, j, i) + dM(k, i, j) - dM(i, j, k)).scale(0.5) for j in range(n)]
               for i in range(n)]
-        christoffel.append(sp.ImmutableMatrix(n, n, lambda i, j: Ck[i][j].to_sympy(q)))
+        christoffel.append(sp.ImmutableMatrix(n, n, lambda i, j, Ck=Ck: Ck[i][j].to_sympy(q)))
         for j in range(n):
             S[k, j] = _by_angle([(Ck[i][j], dq[i], 1) for i in range(n)], q)
         quadratic = [(Ck[i][j].scale(2.0 if i != j else 1.0), dq[i], dq[j])
@@ -354,7 +357,8 @@ def numeric_chain_dynamics(robot):
     gravity = [float(robot.numeric(x)) for x in robot.gravity]
     potential = Fourier.constant(n, 0.0)
     for body in robot.bodies:
-        height = sum((gx * e for gx, e in zip(gravity, robot.numeric(body.com))), sp.Integer(0))
+        height = sum((gx * e for gx, e in zip(gravity, robot.numeric(body.com), strict=True)),
+                     sp.Integer(0))
         potential = potential - from_sympy(height, q).scale(float(robot.numeric(body.mass)))
     Mx = sp.ImmutableMatrix(n, n, lambda i, j: M[i][j].to_sympy(q))
     gravity_terms = [potential.diff(k) for k in range(n)]

@@ -1,5 +1,7 @@
-"""Build a :class:`~armkit.model.robot.Robot` from a spec's ``[robot]`` section
-(DESIGN §1.2: exactly one of ``[[robot.planar]]``, ``[[robot.dh]]``, ``[[robot.bodies]]``)."""
+"""Build a :class:`~armkit.model.robot.Robot` from a spec's ``[robot]`` section.
+
+DESIGN §1.2: exactly one of ``[[robot.planar]]``, ``[[robot.dh]]``, ``[[robot.bodies]]``.
+"""
 
 from __future__ import annotations
 
@@ -55,7 +57,8 @@ def _wrap(table: Table, key, build):
     except SpecError as exc:
         if exc.source:
             raise
-        raise exc.at(table.spec.source, table.spec.line_of(table.keys + ((key,) if key else ())))
+        raise exc.at(table.spec.source,
+                     table.spec.line_of(table.keys + ((key,) if key else ()))) from None
 
 
 def _inertia_tensor(row: Table, names) -> sp.Matrix:

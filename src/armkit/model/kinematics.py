@@ -1,5 +1,7 @@
-"""Symbolic kinematics of a :class:`~armkit.model.robot.Robot`: points, Jacobians, their
-time derivatives (Siciliano et al., Sec. 3.1)."""
+"""Symbolic kinematics of a :class:`~armkit.model.robot.Robot`.
+
+Points, Jacobians, their time derivatives (Siciliano et al., Sec. 3.1).
+"""
 
 from __future__ import annotations
 
@@ -18,20 +20,20 @@ def point_jacobian(robot: Robot, point: sp.MatrixBase) -> IM:
 
 
 def tip_position(robot: Robot, dims: int | None = None) -> IM:
-    """The tip position: ``(x, y)`` for planar robots, ``(x, y, z)`` otherwise."""
+    """Return the tip position: ``(x, y)`` for planar robots, ``(x, y, z)`` otherwise."""
     dims = dims or (2 if robot.planar else 3)
     return IM(robot.tip[:dims, 0])
 
 
 def geometric_jacobian(robot: Robot) -> IM:
-    """The 6 x n geometric Jacobian of the tip: linear velocity over angular velocity."""
+    """Return the 6 x n geometric Jacobian of the tip: linear velocity over angular velocity."""
     linear = point_jacobian(robot, robot.tip)
     angular = robot.bodies[-1].angular_jacobian
     return IM(sp.Matrix(linear).col_join(sp.Matrix(angular)))
 
 
 def task_jacobian(robot: Robot, task: Literal["position", "pose"] = "position") -> IM:
-    """The analytic task Jacobian of the tip.
+    """Return the analytic task Jacobian of the tip.
 
     ``"position"``: ``(x, y)`` (planar) or ``(x, y, z)``; ``"pose"`` on a planar robot:
     ``(x, y, phi)`` with ``phi`` the absolute angle of the last body.
@@ -48,6 +50,6 @@ def time_derivative(matrix: sp.MatrixBase, robot: Robot) -> IM:
     r"""Time derivative along the motion, :math:`\sum_i \partial_{q_i}(\cdot)\,\dot q_i`."""
     m = sp.Matrix(matrix)
     out = sp.zeros(*m.shape)
-    for qi, dqi in zip(robot.q, robot.dq):
+    for qi, dqi in zip(robot.q, robot.dq, strict=True):
         out += m.diff(qi) * dqi
     return IM(out)

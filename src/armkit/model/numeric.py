@@ -29,8 +29,9 @@ def substitute(matrix: sp.MatrixBase | sp.Expr, params: Mapping[sp.Symbol, float
 def numeric_function(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp.Symbol]],
                      *, params: Mapping[sp.Symbol, float] | None = None,
                      what: str = "expression") -> Callable[..., np.ndarray]:
-    """Compile ``matrix`` into ``f(x1, x2, ...)`` where each ``xk`` is an array whose last
-    axis runs over the symbols ``inputs[k]``.
+    """Compile ``matrix`` into ``f(x1, x2, ...)``.
+
+    Each ``xk`` is an array whose last axis runs over the symbols ``inputs[k]``.
 
     Raises
     ------
@@ -61,7 +62,7 @@ def numeric_function(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[
             raise ValueError(f"expected {len(sizes)} input arrays, got {len(arrays)}")
         columns = []
         batch: tuple = ()
-        for array, size in zip(arrays, sizes):
+        for array, size in zip(arrays, sizes, strict=True):
             a = np.asarray(array, dtype=float)
             if a.shape[-1:] != (size,):
                 raise ValueError(f"expected an array with last axis {size}, got shape {a.shape}")

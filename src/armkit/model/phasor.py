@@ -20,7 +20,7 @@ from armkit.model.symbols import as_expr
 
 @dataclass(frozen=True)
 class Phasors:
-    """An immutable planar vector :math:`\\sum_k (\\alpha_k + i \\beta_k) e^{i\\theta_k}`.
+    r"""An immutable planar vector :math:`\sum_k (\alpha_k + i \beta_k) e^{i\theta_k}`.
 
     ``terms`` maps each angle to its weight ``(alpha, beta)``.
 
@@ -40,7 +40,7 @@ class Phasors:
 
     @staticmethod
     def zero() -> "Phasors":
-        """The zero vector."""
+        """Return the zero vector."""
         return Phasors({})
 
     @staticmethod
@@ -50,7 +50,7 @@ class Phasors:
 
     @staticmethod
     def constant(x: sp.Expr, y: sp.Expr) -> "Phasors":
-        """The constant vector ``(x, y)`` (angle zero)."""
+        """Return the constant vector ``(x, y)`` (angle zero)."""
         return Phasors({sp.Integer(0): (as_expr(x), as_expr(y))})
 
     def __add__(self, other: "Phasors") -> "Phasors":
@@ -65,7 +65,10 @@ class Phasors:
         return Phasors(_prune({k: (a * factor, b * factor) for k, (a, b) in self.terms.items()}))
 
     def diff(self, symbol: sp.Symbol) -> "Phasors":
-        r"""Partial derivative: :math:`\partial_x (w e^{i\theta}) = (\partial_x w + i w\,\partial_x\theta) e^{i\theta}`."""
+        r"""Return the partial derivative with respect to ``symbol``.
+
+        :math:`\partial_x (w e^{i\theta}) = (\partial_x w + i w\,\partial_x\theta) e^{i\theta}`.
+        """
         terms = {}
         for angle, (a, b) in self.terms.items():
             rate = sp.diff(angle, symbol)
@@ -74,7 +77,7 @@ class Phasors:
         return Phasors(_prune(terms))
 
     def vector(self) -> sp.Matrix:
-        """The Cartesian ``(x, y)`` as a 2x1 matrix."""
+        """Return the Cartesian ``(x, y)`` as a 2x1 matrix."""
         x = sp.Integer(0)
         y = sp.Integer(0)
         for angle, (a, b) in self.terms.items():
@@ -84,7 +87,7 @@ class Phasors:
         return sp.Matrix([x, y])
 
     def dot(self, other: "Phasors") -> sp.Expr:
-        r"""The dot product, collected by angle differences.
+        r"""Return the dot product, collected by angle differences.
 
         :math:`\mathrm{Re}(w_a \bar w_b e^{i(\theta_a-\theta_b)})` summed over term pairs.
         """
@@ -98,7 +101,7 @@ class Phasors:
         return sp.expand(total)
 
     def project(self, x: sp.Expr, y: sp.Expr) -> sp.Expr:
-        """The dot product with a constant vector ``(x, y)``."""
+        """Return the dot product with a constant vector ``(x, y)``."""
         return self.dot(Phasors.constant(x, y))
 
 
@@ -110,8 +113,10 @@ Zero = sp.Integer(0)
 
 
 def canonical_angle(angle: sp.Expr) -> tuple[sp.Expr, int]:
-    """Return ``(angle', sign)`` with ``angle = sign * angle'`` and ``angle'`` in SymPy's
-    canonical sign (so that ``cos``/``sin`` of it print without a leading minus).
+    """Return ``(angle', sign)`` with ``angle = sign * angle'``.
+
+    ``angle'`` has SymPy's canonical sign (so that ``cos``/``sin`` of it print without a
+    leading minus).
     """
     if angle.could_extract_minus_sign():
         return -angle, -1
@@ -143,7 +148,7 @@ class TrigSeries:
 
     @staticmethod
     def dot(first: Phasors, second: Phasors) -> "TrigSeries":
-        """The dot product of two phasor sums."""
+        """Return the dot product of two phasor sums."""
         acc: dict = {}
         for angle_a, (a1, b1) in first.terms.items():
             for angle_b, (a2, b2) in second.terms.items():
@@ -156,7 +161,7 @@ class TrigSeries:
 
     @staticmethod
     def constant(value: sp.Expr) -> "TrigSeries":
-        """A series with only a constant term."""
+        """Return a series with only a constant term."""
         return TrigSeries({Zero: (sp.S(value), Zero)})
 
     def __add__(self, other: "TrigSeries") -> "TrigSeries":
@@ -174,7 +179,9 @@ class TrigSeries:
         return TrigSeries({k: (c * factor, s * factor) for k, (c, s) in self.terms.items()})
 
     def diff(self, symbol: sp.Symbol) -> "TrigSeries":
-        r""":math:`\partial_x (C\cos\theta + S\sin\theta) = (\partial_x C + S\theta_x)\cos\theta
+        r"""Return the partial derivative with respect to ``symbol``.
+
+        :math:`\partial_x (C\cos\theta + S\sin\theta) = (\partial_x C + S\theta_x)\cos\theta
         + (\partial_x S - C\theta_x)\sin\theta`.
         """
         terms = {}
@@ -200,5 +207,5 @@ class TrigSeries:
         return {k: v for k, v in expanded if v != 0}
 
     def expr(self) -> sp.Expr:
-        """The SymPy expression, coefficients expanded (not factored)."""
+        """Return the SymPy expression, coefficients expanded (not factored)."""
         return sp.Add(*(v * k for k, v in self.collected().items()))

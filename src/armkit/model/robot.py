@@ -56,8 +56,10 @@ class Body:
 
 @dataclass(frozen=True, eq=False)
 class Robot:
-    """An immutable robot model (build it with :func:`planar_chain`, :func:`dh_chain`,
-    :func:`planar_bodies` or :func:`armkit.model.robot_from_spec`).
+    """An immutable robot model.
+
+    Build it with :func:`planar_chain`, :func:`dh_chain`, :func:`planar_bodies` or
+    :func:`armkit.model.robot_from_spec`.
 
     Attributes
     ----------
@@ -195,13 +197,13 @@ def rot_z(angle: sp.Expr) -> sp.Matrix:
 
 
 def homogeneous(rotation: sp.Matrix, position: sp.Matrix) -> sp.Matrix:
-    """The 4x4 transform of a rotation and a translation."""
+    """Return the 4x4 transform of a rotation and a translation."""
     top = rotation.row_join(position)
     return top.col_join(sp.Matrix([[0, 0, 0, 1]]))
 
 
 def dh_transform(a: sp.Expr, alpha: sp.Expr, d: sp.Expr, theta: sp.Expr) -> sp.Matrix:
-    r"""Standard DH link transform :math:`A = R_z(\theta) T_z(d) T_x(a) R_x(\alpha)`."""
+    r"""Return the standard DH link transform :math:`A = R_z(\theta) T_z(d) T_x(a) R_x(\alpha)`."""
     ct, st, ca, sa = sp.cos(theta), sp.sin(theta), sp.cos(alpha), sp.sin(alpha)
     return sp.Matrix([[ct, -st * ca, st * sa, a * ct],
                       [st, ct * ca, -ct * sa, a * st],
@@ -301,8 +303,11 @@ def planar_chain(links: Sequence[PlanarLink], *, gravity: Sequence = (0, 0),
 # ------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class DHLink:
-    """One row of ``[[robot.dh]]`` (standard DH; the joint variable adds to ``theta``
-    for a revolute joint and to ``d`` for a prismatic one)."""
+    """One row of ``[[robot.dh]]`` (standard DH).
+
+    The joint variable adds to ``theta`` for a revolute joint and to ``d`` for a
+    prismatic one.
+    """
 
     joint: Literal["R", "P"]
     a: sp.Expr = sp.Integer(0)
@@ -378,8 +383,10 @@ def planar_bodies(q: Sequence[sp.Symbol], bodies: Sequence[PlanarBody], tip: Seq
                   *, gravity: Sequence = (0, 0), params: Mapping[sp.Symbol, float] | None = None,
                   name: str = "planar mechanism", joint_types: Sequence[str] | None = None
                   ) -> Robot:
-    """Build any planar mechanism from first principles (COM and angle of each body as
-    expressions of the generalized coordinates ``q``)."""
+    """Build any planar mechanism from first principles.
+
+    The COM and angle of each body are expressions of the generalized coordinates ``q``.
+    """
     params = dict(params or {})
     q = tuple(q)
     n = len(q)

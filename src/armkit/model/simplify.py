@@ -15,7 +15,7 @@ MAX_TRIGSIMP_OPS = 250
 
 
 def trig_atoms(expr: sp.Basic) -> list[sp.Expr]:
-    """The ``sin``/``cos`` terms of ``expr``, sorted for a stable print order."""
+    """Return the ``sin``/``cos`` terms of ``expr``, sorted for a stable print order."""
     atoms = expr.atoms(sp.sin, sp.cos)
     return sorted(atoms, key=lambda a: (len(a.args[0].free_symbols), sp.default_sort_key(a)))
 
@@ -80,10 +80,12 @@ def factor_cached(expr: sp.Expr) -> sp.Expr:
 
 
 def _factor(expr: sp.Expr) -> sp.Expr:
-    """``sympy.factor``, skipping the polynomial factorization when the primitive part is
-    irreducible by a cheap criterion: some variable occurs in exactly one term, to the
-    first power (then ``p = x A + B`` with a monomial ``A``; a proper factor would have to
-    divide every term).
+    """Apply ``sympy.factor``, skipping it when the primitive part is cheaply irreducible.
+
+    The polynomial factorization is skipped when the primitive part is irreducible by a
+    cheap criterion: some variable occurs in exactly one term, to the first power (then
+    ``p = x A + B`` with a monomial ``A``; a proper factor would have to divide every
+    term).
     """
     if not expr.is_Add or not all(c.is_Integer for c in expr.as_coefficients_dict().values()):
         return sp.factor(expr)
@@ -146,7 +148,7 @@ def factor_separable(expr: sp.Expr, split: frozenset | set) -> sp.Expr:
             return factor_cached(expr)
         ratios.append(ratio)
     P = sp.Add(*(v * k for k, v in base.items()))
-    Q = sp.Add(*(r * p for r, p in zip(ratios, parts)))
+    Q = sp.Add(*(r * p for r, p in zip(ratios, parts, strict=True)))
     sign = 1
     if P.could_extract_minus_sign():
         P, sign = -P, -sign
@@ -161,8 +163,9 @@ Zero = sp.Integer(0)
 
 
 def trig_form(collected: dict, split: frozenset | set = frozenset()) -> sp.Expr:
-    """Build ``sum factor(coefficient) * atom`` from ``{atom: expanded coefficient}``
-    (the output of :meth:`armkit.model.phasor.TrigSeries.collected`), the same form as
-    :func:`collect_trig` without collecting a large expression.
+    """Build ``sum factor(coefficient) * atom`` from ``{atom: expanded coefficient}``.
+
+    The input is the output of :meth:`armkit.model.phasor.TrigSeries.collected`; the
+    result has the same form as :func:`collect_trig` without collecting a large expression.
     """
     return sp.Add(*(factor_separable(v, split) * k for k, v in collected.items()))
