@@ -38,7 +38,7 @@ PUMA_INERTIA = ((0.2, 0.35, 0.2), (0.13, 0.524, 0.539), (0.066, 0.086, 0.0215),
 
 
 def puma560_links() -> list[DHLink]:
-    """The Puma 560 DH rows with inertial data (numbers only)."""
+    """Return the Puma 560 DH rows with inertial data (numbers only)."""
     return [DHLink("R", sp.Float(PUMA_A[i]), PUMA_ALPHA_HALF_PI[i] * sp.pi / 2,
                    sp.Float(PUMA_D[i]), 0, sp.Float(PUMA_MASS[i]),
                    tuple(sp.Float(c) for c in PUMA_COM[i]),
@@ -46,19 +46,19 @@ def puma560_links() -> list[DHLink]:
 
 
 def puma560():
-    """The Puma 560 as an armkit robot (gravity -9.81 z)."""
+    """Build the Puma 560 as an armkit robot (gravity -9.81 z)."""
     return dh_chain(puma560_links(), gravity=(0, 0, -9.81), name="Puma 560")
 
 
 def planar_arm(n: int):
-    """A planar nR arm with symbolic lengths, COM distances, masses and inertias."""
+    """Build a planar nR arm with symbolic lengths, COM distances, masses and inertias."""
     links = [PlanarLink("R", *sp.symbols(f"l{i} d{i} m{i} I{i}", positive=True))
              for i in range(1, n + 1)]
     return planar_chain(links, gravity=(0, -sp.Symbol("g0")), name=f"planar {n}R")
 
 
 def puma560_pinocchio():
-    """The same Puma 560 built in Pinocchio (one RZ joint per DH row)."""
+    """Build the same Puma 560 in Pinocchio (one RZ joint per DH row)."""
     import pinocchio as pin
 
     def rx(angle):
@@ -82,7 +82,7 @@ def puma560_pinocchio():
 # timing helpers
 # ------------------------------------------------------------------------------------------
 def best_of(function, repeats: int = 3) -> float:
-    """The smallest wall time [s] of ``repeats`` calls."""
+    """Return the smallest wall time [s] of ``repeats`` calls."""
     best = np.inf
     for _ in range(repeats):
         start = time.perf_counter()
@@ -92,7 +92,7 @@ def best_of(function, repeats: int = 3) -> float:
 
 
 def row(name, anchor, ours_s, anchor_s, detail, *, lower_bound=False) -> dict:
-    """A result record; ``speedup = anchor_s / ours_s`` (None when the anchor is missing)."""
+    """Make a result record; ``speedup = anchor_s / ours_s`` (None without an anchor)."""
     speedup = None if anchor_s is None or not ours_s else anchor_s / ours_s
     if lower_bound:
         detail = f"{detail}; anchor stopped at its time limit: speedup is a lower bound"
@@ -127,14 +127,15 @@ def mechanics_anchor(n: int, method: str) -> tuple[float, int]:
     origin.set_vel(N, 0)
     frame, bodies, loads = N, [], []
     for i in range(n):
-        l, d, m, inertia = sp.symbols(f"l{i + 1} d{i + 1} m{i + 1} I{i + 1}", positive=True)
+        length, d, m, inertia = sp.symbols(f"l{i + 1} d{i + 1} m{i + 1} I{i + 1}",
+                                           positive=True)
         A = me.ReferenceFrame(f"A{i + 1}")
         A.orient_axis(frame, frame.z, q[i])
         rate = u[i] if method == "Kane" else q[i].diff()
         A.set_ang_vel(frame, rate * frame.z)
         com = origin.locatenew(f"P{i + 1}", d * A.x)
         com.v2pt_theory(origin, N, A)
-        end = origin.locatenew(f"E{i + 1}", l * A.x)
+        end = origin.locatenew(f"E{i + 1}", length * A.x)
         end.v2pt_theory(origin, N, A)
         bodies.append(me.RigidBody(f"B{i + 1}", com, A, m, (me.inertia(A, 0, 0, inertia), com)))
         loads.append((com, -m * sp.Symbol("g0") * N.y))
@@ -153,8 +154,9 @@ def mechanics_anchor(n: int, method: str) -> tuple[float, int]:
 
 
 def as_plain_symbols(expr):
-    """``expr`` with every dynamic symbol ``q1(t)`` replaced by a plain symbol ``q1``, so
-    that ``count_ops`` counts ``cos(q1(t))`` as one operation, as it does armkit's
+    """Replace every dynamic symbol ``q1(t)`` in ``expr`` by a plain symbol ``q1``.
+
+    Then ``count_ops`` counts ``cos(q1(t))`` as one operation, as it does armkit's
     ``cos(q1)`` (counted as is, each ``q1(t)`` would add one operation to the anchor).
     """
     applied = expr.atoms(sp.core.function.AppliedUndef)
@@ -183,7 +185,7 @@ def symbolic_planar(quick: bool) -> list[dict]:
     for n in sizes:
         robot = planar_arm(n)
 
-        def ours():
+        def ours(robot=robot):
             _fresh_sympy()
             return derive_dynamics.__wrapped__(robot)
 
@@ -204,8 +206,9 @@ def symbolic_planar(quick: bool) -> list[dict]:
 
 
 def rne_expansion(links, gravity) -> sp.Matrix:
-    """A plain symbolic recursive Newton–Euler expansion of the joint torques
-    (Siciliano et al., Sec. 7.5, quantities in frame i), no simplification.
+    """Expand the joint torques by a plain symbolic recursive Newton–Euler pass.
+
+    Siciliano et al., Sec. 7.5, quantities in frame i; no simplification.
     """
     from armkit.model.robot import dh_transform
     from armkit.model.symbols import joint_symbols
@@ -231,12 +234,12 @@ def rne_expansion(links, gravity) -> sp.Matrix:
         w, dw = w_new, dw_new
     f, mu, tau = sp.zeros(3, 1), sp.zeros(3, 1), [0] * n
     for i in reversed(range(n)):
-        link, com, I = links[i], sp.Matrix(links[i].com), sp.Matrix(links[i].inertia)
+        link, com, inertia = links[i], sp.Matrix(links[i].com), sp.Matrix(links[i].inertia)
         f_next = rotations[i + 1] * f if i + 1 < n else sp.zeros(3, 1)
         mu_next = rotations[i + 1] * mu if i + 1 < n else sp.zeros(3, 1)
         f = f_next + link.mass * acs[i]
-        mu = (-f.cross(offsets[i] + com) + mu_next + f_next.cross(com) + I * dws[i]
-              + ws[i].cross(I * ws[i]))
+        mu = (-f.cross(offsets[i] + com) + mu_next + f_next.cross(com) + inertia * dws[i]
+              + ws[i].cross(inertia * ws[i]))
         tau[i] = (mu.T * (rotations[i].T * z))[0, 0]
     return sp.Matrix(tau)
 
@@ -312,7 +315,7 @@ def numeric_puma(quick: bool) -> list[dict]:
             pin.crba(model, data, q)
 
     def rnea_loop():
-        for q, v, a in zip(Q, V, A):
+        for q, v, a in zip(Q, V, A, strict=True):
             pin.rnea(model, data, q, v, a)
 
     threads = os.cpu_count() or 1

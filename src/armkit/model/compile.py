@@ -64,7 +64,7 @@ def numba_available() -> bool:
 # code generation
 # ------------------------------------------------------------------------------------------
 def _angle_vector(arg: sp.Expr, angles: Sequence[sp.Symbol]) -> tuple[int, ...] | None:
-    """The integer vector k with ``arg = k . angles``, or None."""
+    """Return the integer vector k with ``arg = k . angles``, or None."""
     coefficients = dict.fromkeys(angles, 0)
     for term in sp.Add.make_args(sp.expand(arg)):
         coeff, rest = term.as_coeff_Mul()
@@ -75,8 +75,10 @@ def _angle_vector(arg: sp.Expr, angles: Sequence[sp.Symbol]) -> tuple[int, ...] 
 
 
 def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
-    """Replace ``cos``/``sin`` of integer angle combinations by symbols computed with
-    angle-addition recurrences; return ``(prelude, replaced entries)``.
+    """Replace ``cos``/``sin`` of integer angle combinations by recurrence symbols.
+
+    The symbols are computed with angle-addition recurrences; returns
+    ``(prelude, replaced entries)``.
     """
     atoms = set().union(*(e.atoms(sp.cos, sp.sin) for e in entries)) if entries else set()
     prelude: list[tuple[sp.Symbol, sp.Expr]] = []
@@ -199,7 +201,7 @@ def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
     sloads = [f"_a{k}_{i} = a{k}[{i}]" for k, size in enumerate(sizes) for i in range(size)]
     sloads += [f"_s{k}_{i}, _c{k}_{i} = _trig1(_a{k}_{i})" for k, i in trig]
     cells = [", ".join(map(str, np.unravel_index(i, shape))) for i in range(len(code.outputs))]
-    sbody = [f"out[{cell}] = {value}" for cell, value in zip(cells, code.outputs)]
+    sbody = [f"out[{cell}] = {value}" for cell, value in zip(cells, code.outputs, strict=True)]
     check = " or ".join(f"a{k}.shape[0] != {size}" for k, size in enumerate(sizes))
     sloads = [f"if {check} or out.shape != {tuple(shape)}:",
               "    raise ValueError('wrong input length or output shape')"] + sloads
@@ -217,8 +219,8 @@ def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
         inner = "\n".join(["    " + line for line in head]
                           + ["            " + line for line in loads + tloads + body])
         loop = f"def loop({args}):\n{inner}\n\n\n"
-        jit_trig = ("    _trig = numba.njit(cache=True, nogil=True, fastmath={'contract'})(_trig)\n"
-                    "    _trig1 = numba.njit(cache=True, nogil=True, fastmath={'contract'})(_trig1)\n")
+        jit = "numba.njit(cache=True, nogil=True, fastmath={'contract'})"
+        jit_trig = f"    _trig = {jit}(_trig)\n    _trig1 = {jit}(_trig1)\n"
     else:
         inner = "\n".join("        " + line for line in loads + body)
         loop = f"def loop({args}):\n    for _b in range(out.shape[0]):\n{inner}\n\n\n"
@@ -252,8 +254,11 @@ class _MemoryLoader(importlib.abc.SourceLoader):
 
 
 def _load(source: str, *, on_disk: bool):
-    """Import the generated module: from a file under the cache directory when numba's
-    disk cache needs one (``on_disk``), else from memory."""
+    """Import the generated module.
+
+    From a file under the cache directory when numba's disk cache needs one (``on_disk``),
+    else from memory.
+    """
     digest = hashlib.sha256(source.encode()).hexdigest()[:24]
     name = f"armkit_kernel_{digest}{'' if on_disk else '_memory'}"
     if name in sys.modules:
@@ -347,7 +352,7 @@ class CompiledFunction:
             self._entry(*[a.reshape(1, -1) for a in values], out)
             return out.reshape(self.shape)
         batch: tuple = ()
-        for a, size in zip(values, self.sizes):
+        for a, size in zip(values, self.sizes, strict=True):
             if a.shape[-1:] != (size,):
                 raise ValueError(f"expected an array with last axis {size}, got shape {a.shape}")
             batch = np.broadcast_shapes(batch, a.shape[:-1])
@@ -374,7 +379,7 @@ class CompiledFunction:
             pool, workers = _pool()
             edges = np.linspace(0, count, workers + 1).astype(int)
             jobs = [pool.submit(self._entry, *(a[i:j] for a in flat), out[i:j])
-                    for i, j in zip(edges[:-1], edges[1:])]
+                    for i, j in zip(edges[:-1], edges[1:], strict=True)]
             for job in jobs:
                 job.result()
         else:
@@ -382,14 +387,16 @@ class CompiledFunction:
         return result
 
     def _first_state(self, arrays) -> np.ndarray | None:
-        """The first call of the one-state kernel, or None when ``arrays`` are not exactly
-        what it takes (1-D, C-contiguous, writable float64 of the input sizes). It compiles
-        (or loads) the kernel for these types and stops it compiling, so that afterwards
-        any other types raise TypeError at once and go the general way."""
+        """Make the first call of the one-state kernel (None if it cannot take ``arrays``).
+
+        It takes 1-D, C-contiguous, writable float64 arrays of the input sizes. The call
+        compiles (or loads) the kernel for these types and stops it compiling, so that
+        afterwards any other types raise TypeError at once and go the general way.
+        """
         result = np.empty(self.shape)
         if len(arrays) != len(self._vectors):
             return None
-        for a, vector in zip(arrays, self._vectors):
+        for a, vector in zip(arrays, self._vectors, strict=True):
             if not (type(a) is np.ndarray and a.shape == vector and a.dtype == _FLOAT
                     and a.flags.c_contiguous and a.flags.writeable):
                 return None
@@ -400,9 +407,10 @@ class CompiledFunction:
 
     @property
     def kernel(self) -> Callable:
-        """The raw kernel ``k(a0, a1, ..., out)``: C-contiguous, writable float64 inputs
-        of shape (batch, size) and output of shape (batch, prod(shape)), filled in place
-        (the lowest-overhead call).
+        """Return the raw kernel ``k(a0, a1, ..., out)``, filled in place.
+
+        Inputs are C-contiguous, writable float64 arrays of shape (batch, size), the output
+        has shape (batch, prod(shape)).
         """
         return self._entry
 
@@ -459,7 +467,7 @@ def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp
     replacements, reduced = sp.cse([e for _, e in prelude] + replaced,
                                    symbols=sp.numbered_symbols("_t"))
     head = [(s, e) for s, e in replacements]
-    named = dict(zip([s for s, _ in prelude], reduced[:len(prelude)]))
+    named = dict(zip([s for s, _ in prelude], reduced[:len(prelude)], strict=True))
     statements = head + [(s, named[s]) for s, _ in prelude]
     statements = _order(statements)
     outputs = reduced[len(prelude):]

@@ -1,5 +1,6 @@
-r"""Lagrangian dynamics :math:`M(q)\ddot q + c(q,\dot q) + g(q) = u` (Siciliano et al.,
-Sec. 7.2; De Luca's Robotics 2 slides, "Dynamic model").
+r"""Lagrangian dynamics :math:`M(q)\ddot q + c(q,\dot q) + g(q) = u`.
+
+Siciliano et al., Sec. 7.2; De Luca's Robotics 2 slides, "Dynamic model".
 
 * :math:`M(q) = \sum_i m_i J_{v,i}^T J_{v,i} + J_{\omega,i}^T R_i I_i R_i^T J_{\omega,i}` from
   the link Jacobians (not by differentiating a giant Lagrangian);
@@ -68,8 +69,9 @@ class EquationsOfMotion:
 
     @cached_property
     def u(self) -> IM:
-        """The joint torques ``M ddq + c + g`` (n x 1; numeric DH chains give it collected
-        by joint-angle sums, ``torque``).
+        """Return the joint torques ``M ddq + c + g`` (n x 1).
+
+        Numeric DH chains give it collected by joint-angle sums (``torque``).
         """
         if self.torque is not None:
             return self.torque
@@ -211,15 +213,20 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
 
 
 def _smaller(collected: sp.Expr, grouped: sp.Expr) -> sp.Expr:
-    """The entry of M with fewer operations: collected by trigonometric terms, or grouped
-    link by link as ``I_i + m_i (...)`` (the textbook's per-link form)."""
+    """Return the entry of M with fewer operations.
+
+    Either collected by trigonometric terms, or grouped link by link as ``I_i + m_i (...)``
+    (the textbook's per-link form).
+    """
     return grouped if sp.count_ops(grouped) < sp.count_ops(collected) else collected
 
 
 def _content_factored(collected: dict) -> sp.Expr:
-    """``trig_form(collected)`` with the monomial common to every term taken out, e.g.
-    ``d2*(d2 + l1*cos(q2))`` for ``{1: d2**2, cos(q2): d2*l1}`` (cheaper than
-    ``sympy.factor_terms`` on the sum)."""
+    """Return ``trig_form(collected)`` with the monomial common to every term taken out.
+
+    E.g. ``d2*(d2 + l1*cos(q2))`` for ``{1: d2**2, cos(q2): d2*l1}`` (cheaper than
+    ``sympy.factor_terms`` on the sum).
+    """
     terms = [t for v in collected.values() for t in sp.Add.make_args(v) if t != 0]
     if not terms:
         return sp.Integer(0)
@@ -238,9 +245,10 @@ def _content_factored(collected: dict) -> sp.Expr:
 
 
 def _planar_dynamics(robot: Robot) -> EquationsOfMotion:
-    """Planar chains in trigonometric-series form (:class:`TrigSeries`): M from phasor dot
-    products, the Christoffel symbols from term-wise derivatives, c, S and g collected by
-    construction; only small coefficients are ever factored (memoized).
+    """Derive a planar chain in trigonometric-series form (:class:`TrigSeries`).
+
+    M from phasor dot products, the Christoffel symbols from term-wise derivatives, c, S
+    and g collected by construction; only small coefficients are ever factored (memoized).
     """
     n, q, dq = robot.n, robot.q, robot.dq
     split = frozenset(dq)
@@ -251,7 +259,7 @@ def _planar_dynamics(robot: Robot) -> EquationsOfMotion:
         for j in range(i, n):
             total = TrigSeries({})
             terms = []
-            for body, cols in zip(robot.bodies, columns):
+            for body, cols in zip(robot.bodies, columns, strict=True):
                 rate = body.angular_jacobian[2, i] * body.angular_jacobian[2, j]
                 if rate != 0:
                     total = total + TrigSeries.constant(body.inertia[2, 2] * rate)
@@ -283,7 +291,7 @@ def _planar_dynamics(robot: Robot) -> EquationsOfMotion:
     for k in range(n):
         Ck = [[(dM(k, j, i) + dM(k, i, j) - dM(i, j, k)).scale(half) for j in range(n)]
               for i in range(n)]
-        christoffel.append(IM(n, n, lambda i, j: trig_form(Ck[i][j].collected())))
+        christoffel.append(IM(n, n, lambda i, j, Ck=Ck: trig_form(Ck[i][j].collected())))
         ck = TrigSeries({})
         for j in range(n):
             column = TrigSeries({})
