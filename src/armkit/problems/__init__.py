@@ -96,8 +96,11 @@ def builtin_sets() -> dict[str, list[Path]]:
 
 
 def resolve_builtin(name: str) -> list[Path] | None:
-    """Return the spec paths of a built-in set (``"exam-2020-09-11"``) or problem
-    (``"exam-2020-09-11/ex3"`` or just ``"ex3"`` of the default set); ``None`` if unknown."""
+    """Return the spec paths of a built-in set or problem; ``None`` if unknown.
+
+    A set is named like ``"exam-2020-09-11"``, a problem like ``"exam-2020-09-11/ex3"`` or
+    just ``"ex3"`` of the default set.
+    """
     sets = builtin_sets()
     if name in sets:
         return sets[name]

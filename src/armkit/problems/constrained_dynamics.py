@@ -1,5 +1,7 @@
-"""The ``constrained-dynamics`` kind: reduced dynamics of a robot under holonomic
-constraints h(q) = 0 (DESIGN §1.2-1.3; docs/constrained-dynamics.md).
+"""The ``constrained-dynamics`` kind: reduced dynamics under holonomic constraints.
+
+The robot moves under holonomic constraints h(q) = 0 (DESIGN §1.2-1.3;
+docs/constrained-dynamics.md).
 
 Sections: ``[constraints] h, D, assume, joints``; ``[dynamics] inertia``;
 ``[evaluate] q, v, u``; ``[simulate] T, dt, torque, q0, v0, alpha, beta`` with

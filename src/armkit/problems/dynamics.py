@@ -1,5 +1,7 @@
-"""The ``dynamics`` kind: M, c, S, g, energies and dynamic coefficients of any robot
-(DESIGN §1.2-1.3)."""
+"""The ``dynamics`` kind: M, c, S, g, energies and dynamic coefficients of any robot.
+
+See DESIGN §1.2-1.3.
+"""
 
 from __future__ import annotations
 
@@ -76,7 +78,8 @@ def _steps(robot, eom, coeffs) -> list[Step]:
                           (f"U = {latex(eom.potential)}", f"g(q) = {latex(eom.g)}")))
     if coeffs is not None:
         defs = tuple(f"{latex(a)} = {latex(d)}" for a, d in zip(coeffs.symbols,
-                                                                  coeffs.definitions))
+                                                                  coeffs.definitions,
+                                                                  strict=True))
         steps.append(Step("Dynamic coefficients", "Grouping the parameter combinations in "
                           "which the model is linear:", defs + (
                               f"M = {latex(coeffs.M)}", f"c = {latex(coeffs.c)}",

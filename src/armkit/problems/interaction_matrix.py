@@ -1,5 +1,7 @@
-r"""The ``interaction-matrix`` kind: interaction matrix of point and composed image features,
-its rank and null space, checks of candidate camera motions, and IBVS (DESIGN §1.2/§1.3).
+r"""The ``interaction-matrix`` kind: interaction matrices of image features and IBVS.
+
+The interaction matrix of point and composed image features, its rank and null space,
+checks of candidate camera motions, and IBVS (DESIGN §1.2/§1.3).
 
 Conventions and keys: ``docs/vision.md``. Reading the spec is
 :mod:`armkit.problems.interaction_matrix_spec`, the computations
@@ -53,8 +55,11 @@ def _term_key(term: sp.Expr) -> tuple:
 
 
 def ordered_latex(expr: sp.Expr) -> str:
-    """LaTeX of an expression with the terms of a sum in point order (``u_1 + u_2 + u_3``),
-    terms without point coordinates last, as a solution sheet writes them."""
+    """Return the LaTeX of an expression with the terms of a sum in point order.
+
+    Point order is ``u_1 + u_2 + u_3``; terms without point coordinates come last, as a
+    solution sheet writes them.
+    """
     expr = sp.Integer(expr) if isinstance(expr, int) else expr
     if not expr.is_Add:
         return latex(expr)
@@ -183,8 +188,10 @@ def _feature_track(problem: InteractionProblem, run: ServoRun) -> np.ndarray | N
 
 def _servo(problem: InteractionProblem, context: SolveContext, results: dict,
            findings: list[str], steps: list[Step]) -> tuple[list, str]:
-    """Run ``[servo]`` (if any), adding its results, finding and step; return the figures
-    and the summary's servo part."""
+    """Run ``[servo]`` (if any), adding its results, finding and step.
+
+    Return the figures and the summary's servo part.
+    """
     if problem.servo is None:
         return [], ""
     task = context.task("IBVS simulation", 1)

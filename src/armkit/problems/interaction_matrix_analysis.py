@@ -1,6 +1,8 @@
-"""The computations of the ``interaction-matrix`` kind, kept apart from spec reading and
-from the report: symbolic and numeric J, rank and null space, candidate motions, and the
-image-barycenter vs 3-D-barycenter comparison."""
+"""The computations of the ``interaction-matrix`` kind.
+
+Kept apart from spec reading and from the report: symbolic and numeric J, rank and null
+space, candidate motions, and the image-barycenter vs 3-D-barycenter comparison.
+"""
 
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ class MotionCheck:
     description: str
 
     def as_result(self) -> dict[str, Any]:
-        """The entry of the ``candidates`` result."""
+        """Return the entry of the ``candidates`` result."""
         return {"name": self.name, "motion": self.motion, "motion_value": self.motion_value,
                 "in_null_space": self.in_null_space, "residual": self.residual,
                 "relative_residual": self.relative_residual,
@@ -85,8 +87,10 @@ def tidy(entry: sp.Expr) -> sp.Expr:
 
 
 def generic_point(problem: InteractionProblem, rng: np.random.Generator) -> dict:
-    """A random point near the evaluation point (so it stays in the feature's domain):
-    image coordinates moved by up to 5 % of the focal length, depths by up to 10 %."""
+    """Draw a random point near the evaluation point (so it stays in the feature's domain).
+
+    Image coordinates are moved by up to 5 % of the focal length, depths by up to 10 %.
+    """
     sym, lam = problem.symbols, problem.focal_value
     values = dict(problem.constants)
     values.update(sym.point_values(problem.u + lam * rng.uniform(-0.05, 0.05, sym.n),
@@ -117,8 +121,11 @@ def is_zero(expr: sp.Expr, problem: InteractionProblem, rng: np.random.Generator
 
 def check_motion(name: str, motion: sp.Matrix, problem: InteractionProblem, J: sp.Matrix,
                  J_value: np.ndarray, rng: np.random.Generator) -> MotionCheck:
-    """Check one motion: symbolic residual J x, numeric residual at the evaluation point,
-    and, when it fails, whether flipping the sign of one component would make it pass."""
+    """Check one motion.
+
+    Symbolic residual J x, numeric residual at the evaluation point, and, when it fails,
+    whether flipping the sign of one component would make it pass.
+    """
     residual_sym = (J * motion).applyfunc(tidy)
     zero_sym = all(is_zero(e, problem, rng) for e in residual_sym)
     x = _numeric(motion, problem.point_values).reshape(6)
@@ -206,7 +213,8 @@ def barycenter_comparison(problem: InteractionProblem) -> dict[str, Any] | None:
 
     Zc = sp.Symbol("Z", positive=True)
     n = sym.n
-    J_image = sum((point_interaction_matrix(u, v, Zc, sym.focal) for u, v in zip(sym.u, sym.v)),
+    J_image = sum((point_interaction_matrix(u, v, Zc, sym.focal)
+                   for u, v in zip(sym.u, sym.v, strict=True)),
                   sp.zeros(2, 6)) / n
     J_3d = point_interaction_matrix(sp.Add(*sym.u) / n, sp.Add(*sym.v) / n, Zc, sym.focal)
     return {"at_evaluation_point": compare(problem.Z),

@@ -1,5 +1,8 @@
-"""SVG figures of an IBVS run: image-plane trajectories, feature error, camera velocity and
-the 3-D camera path. Matplotlib's ``Agg`` backend; every figure is closed after saving."""
+"""SVG figures of an IBVS run.
+
+Image-plane trajectories, feature error, camera velocity and the 3-D camera path.
+Matplotlib's ``Agg`` backend; every figure is closed after saving.
+"""
 
 from __future__ import annotations
 
@@ -20,7 +23,7 @@ _VELOCITY_LABELS = ("$V_x$", "$V_y$", "$V_z$", r"$\Omega_x$", r"$\Omega_y$", r"$
 
 
 def _every(run: ServoRun) -> slice:
-    """A stride that draws at most about ``_MAX_SAMPLES`` samples, always the last one."""
+    """Return a stride that draws at most about ``_MAX_SAMPLES`` samples, always the last one."""
     return slice(None, None, max(1, len(run.t) // _MAX_SAMPLES))
 
 
@@ -81,7 +84,7 @@ def feature_error(run: ServoRun, directory: Path, problem_id: str) -> Figure:
 
 
 def camera_velocity(run: ServoRun, directory: Path, problem_id: str) -> Figure:
-    """The commanded camera twist (camera frame), linear and angular parts."""
+    """Plot the commanded camera twist (camera frame), linear and angular parts."""
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(_SIZE[0], _SIZE[1] * 1.2), sharex=True)
     k = _every(run)
     for j in range(3):
@@ -101,7 +104,7 @@ def camera_velocity(run: ServoRun, directory: Path, problem_id: str) -> Figure:
 
 def camera_path(run: ServoRun, points_world: np.ndarray, directory: Path, problem_id: str
                 ) -> Figure:
-    """The camera centre's 3-D path with a few optical axes, the points and both poses."""
+    """Plot the camera centre's 3-D path with a few optical axes, the points and both poses."""
     fig = plt.figure(figsize=(_SIZE[0], _SIZE[1] * 1.1))
     ax = fig.add_subplot(projection="3d")
     p = run.poses[:, :3, 3]

@@ -282,5 +282,5 @@ def read_problem(spec: Spec, quick: bool = False) -> InteractionProblem:
 
 
 def reference_error(spec: Spec, key: str, message: str) -> SpecError:
-    """A located error about ``[reference] key``."""
+    """Return a located error about ``[reference] key``."""
     return spec.error(("reference", key), f"[reference] {key}: {message}")

@@ -37,8 +37,11 @@ def validate(spec: Spec) -> Scenario:
 
 
 def representative_obstacle(scenario: Scenario) -> Obstacles:
-    """The single case of the spec, or (for a distribution) the largest obstacle on the
-    path, centred 55 % of the way from A to B and 0.05 L off the path towards the base."""
+    """Return the single case of the spec, or (for a distribution) a representative one.
+
+    For a distribution it is the largest obstacle on the path, centred 55 % of the way from
+    A to B and 0.05 L off the path towards the base.
+    """
     space = scenario.obstacles
     if space.rho is None:
         center = np.array(space.center, dtype=float)
@@ -63,7 +66,7 @@ def _far_obstacle(scenario: Scenario) -> Obstacles:
 
 
 def _claims(scenario: Scenario, summary: dict, dt_check: tuple[float, float]) -> dict:
-    """The seed's qualitative claims as measured statements: {key: (agrees, detail)}."""
+    """Return the seed's qualitative claims as measured statements: {key: (agrees, detail)}."""
     switching = [n for n, c in ((c.name, c) for c in scenario.controllers)
                  if c.scheme == "switching"]
     name = switching[0] if switching else next(iter(summary))

@@ -45,7 +45,7 @@ def snapshots(path: Path, scenario: Scenario, trajectories: Mapping[str, Traject
     cols = min(2, len(names))
     rows = -(-len(names) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
-    for ax, name in zip(axes.flat, names):
+    for ax, name in zip(axes.flat, names, strict=False):  # the grid may have a spare cell
         tr = trajectories[name]
         _workspace(ax, scenario, annulus=False)
         ax.add_patch(Circle(tr.center, tr.radius, color="gray", alpha=0.5))
@@ -55,7 +55,7 @@ def snapshots(path: Path, scenario: Scenario, trajectories: Mapping[str, Traject
             pts = pts[:: max(1, len(pts) // 400)]
             ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=1.5, label="sensed points")
         for k, alpha in zip(np.linspace(0, len(tr.t) - 1, 7).astype(int),
-                            np.linspace(0.25, 1.0, 7)):
+                            np.linspace(0.25, 1.0, 7), strict=True):
             _arm(ax, tr.points[k], alpha)
         ee = tr.points[:, -1, :]
         ax.plot(ee[:, 0], ee[:, 1], "-", color="tab:green", lw=1, label="end effector")
@@ -71,7 +71,7 @@ def snapshots(path: Path, scenario: Scenario, trajectories: Mapping[str, Traject
 
 def time_histories(path: Path, scenario: Scenario, trajectories: Mapping[str, Trajectory],
                    epsilon: float) -> None:
-    """True clearance and path error against time, one line per controller."""
+    """Plot true clearance and path error against time, one line per controller."""
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 4.6), sharex=True)
     for name, tr in trajectories.items():
         top.plot(tr.t, tr.true_clearance, lw=1, label=name)
@@ -93,7 +93,7 @@ def joint_velocities(path: Path, trajectories: Mapping[str, Trajectory], dq_max)
     names = list(trajectories)
     fig, axes = plt.subplots(len(names), 1, figsize=(6.4, 1.7 * len(names)), sharex=True,
                              squeeze=False)
-    for ax, name in zip(axes[:, 0], names):
+    for ax, name in zip(axes[:, 0], names, strict=True):
         tr = trajectories[name]
         for i in range(tr.dq.shape[1]):
             ax.step(tr.t, tr.dq[:, i], where="post", lw=0.9, label=f"dq{i + 1}")
@@ -116,7 +116,7 @@ def outcome_map(path: Path, scenario: Scenario, centers: np.ndarray,
     cols = min(2, len(names))
     rows = -(-len(names) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
-    for ax, name in zip(axes.flat, names):
+    for ax, name in zip(axes.flat, names, strict=False):  # the grid may have a spare cell
         _workspace(ax, scenario)
         status = statuses[name]
         for code, label in enumerate(STATUS_NAMES):
@@ -135,7 +135,7 @@ def outcome_map(path: Path, scenario: Scenario, centers: np.ndarray,
 
 def animation(path: Path, scenario: Scenario, trajectory: Trajectory, title: str,
               frames: int = 40) -> None:
-    """An animated GIF of one episode (small: ``frames`` frames, low resolution)."""
+    """Write an animated GIF of one episode (small: ``frames`` frames, low resolution)."""
     fig, ax = plt.subplots(figsize=(3.6, 2.9), dpi=60)
     _workspace(ax, scenario, annulus=False)
     ax.add_patch(Circle(trajectory.center, trajectory.radius, color="gray", alpha=0.5))

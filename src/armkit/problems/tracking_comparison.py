@@ -1,5 +1,6 @@
-r"""The ``tracking-comparison`` kind: feedback linearization vs the Lyapunov-based law
-(DESIGN §1.2-1.3; docs/tracking-control.md).
+r"""The ``tracking-comparison`` kind: feedback linearization vs the Lyapunov-based law.
+
+See DESIGN §1.2-1.3 and docs/tracking-control.md.
 
 Spec sections: ``[trajectory] qd``; ``[gains] Kp, Kd`` (optional ``Lambda`` for
 Slotine--Li); ``[evaluate] t, q, dq``; optional ``[simulate] T, dt, q0, dq0, laws, control,
@@ -54,7 +55,10 @@ REFERENCE_KEYS = {"delta_u", "qd", "dqd", "ddqd", "e", "de", "M", "c", "c_value"
 # reading the spec
 # -------------------------------------------------------------------------------------------
 def with_anthropometry(spec: Spec) -> tuple[Spec, HumanArm | None]:
-    """The spec with ``[anthropometry]`` values added to its ``[params]`` (given values win)."""
+    """Return the spec with ``[anthropometry]`` values added to its ``[params]``.
+
+    Given values win.
+    """
     table = spec.table("anthropometry")
     if not table.data:
         return spec, None
@@ -158,8 +162,9 @@ def _read(spec: Spec):
 
 
 def _check_stiffness(spec: Spec, gains: dict, T: float, dt: float) -> None:
-    """Refuse gains so stiff that RK4 would need more than ``MAX_RK4_STEPS`` steps: the
-    gains alone bound the closed loop's fastest rate from below (the model, known only
+    """Refuse gains so stiff that RK4 would need more than ``MAX_RK4_STEPS`` steps.
+
+    The gains alone bound the closed loop's fastest rate from below (the model, known only
     when solving, can only make it faster; :func:`armkit.sim.tracking.simulate_tracking`
     checks the full rate again).
     """
@@ -201,8 +206,10 @@ def _model_in_coefficients(eom, result: ProblemResult):
 
 
 def _tidy(matrix) -> sp.Matrix:
-    """Expand, and turn trigonometric functions of numbers that are not rational multiples
-    of pi (``sin(1/5)``) into 15-digit floats; exact values such as ``cos(pi/2)`` stay.
+    """Expand, and turn trigonometric functions of some numbers into 15-digit floats.
+
+    Those of numbers that are not rational multiples of pi (``sin(1/5)``) are turned into
+    floats; exact values such as ``cos(pi/2)`` stay.
     """
     def odd(a):
         return (isinstance(a, (sp.sin, sp.cos, sp.tan)) and a.args[0].is_number
@@ -219,7 +226,8 @@ def _instant(eom, ref, gains, at, values, result: ProblemResult) -> dict:
     dq_star = dqd if dq_star is False else dq_star
     e, de = qd - q_star, dqd - dq_star
     M, c, g, S, a, defs = _model_in_coefficients(eom, result)
-    state = {**dict(zip(robot.q, q_star)), **dict(zip(robot.dq, dq_star))}
+    state = {**dict(zip(robot.q, q_star, strict=True)),
+             **dict(zip(robot.dq, dq_star, strict=True))}
     Mx, cx, gx, Sx = (_tidy(sp.Matrix(m).subs(state)) for m in (M, c, g, S))
     Kp, Kd = (sp.Matrix(gains[k]).applyfunc(sp.nsimplify) for k in ("Kp", "Kd"))
     fbl, glb = FeedbackLinearization(Kp, Kd), PadenPanja(Kp, Kd)
@@ -230,7 +238,8 @@ def _instant(eom, ref, gains, at, values, result: ProblemResult) -> dict:
     if any(x != 0 for x in gap):
         rng = np.random.default_rng(1)
         free = sorted(gap.free_symbols | u_g.free_symbols, key=str)
-        probe = {s: float(v) for s, v in zip(free, rng.uniform(0.5, 1.5, len(free)))}
+        probe = {s: float(v)
+                 for s, v in zip(free, rng.uniform(0.5, 1.5, len(free)), strict=True)}
         scale = 1.0 + max(abs(float(x.subs(probe))) for x in u_g)
         if max(abs(float(x.subs(probe))) for x in gap) > 1e-9 * scale:
             result.findings.append("Warning: the general Δu formula differs from "
@@ -257,7 +266,7 @@ def _larger(inst: dict) -> list[str]:
     if numeric["u_fbl"] is None:
         return ["depends on the parameters"] * len(inst["conditions"])
     out = []
-    for f, g in zip(np.abs(numeric["u_fbl"]), np.abs(numeric["u_glb"])):
+    for f, g in zip(np.abs(numeric["u_fbl"]), np.abs(numeric["u_glb"]), strict=True):
         scale = max(1.0, f, g)
         out.append("equal" if abs(f - g) <= 1e-12 * scale else ("FBL" if f > g else "GLB"))
     return out
@@ -283,8 +292,8 @@ def solve(spec: Spec, context: SolveContext) -> ProblemResult:
     direct = (fbl.symbolic(eom) - glb.symbolic(eom))
     qd_s = [sp.Symbol(f"qd{i}", real=True) for i in range(1, n + 1)]
     dqd_s = [sp.Symbol(f"dqd{i}", real=True) for i in range(1, n + 1)]
-    back = {**{e: qd - q for e, qd, q in zip(e_sym, qd_s, robot.q)},
-            **{d: v - w for d, v, w in zip(de_sym, dqd_s, robot.dq)}}
+    back = {**{e: qd - q for e, qd, q in zip(e_sym, qd_s, robot.q, strict=True)},
+            **{d: v - w for d, v, w in zip(de_sym, dqd_s, robot.dq, strict=True)}}
     identity, method = _identity(delta_general.subs(back), direct, robot)
     M_a, _, _, S_a, a_symbols, _ = _model_in_coefficients(eom, result)
     delta_link = delta_general
@@ -312,7 +321,7 @@ def solve(spec: Spec, context: SolveContext) -> ProblemResult:
              M_at_t=inst["M"], c_at_t=inst["c"], g_at_t=inst["g"], larger=larger,
              conditions=[sp.StrictGreaterThan(c, 0) for c in inst["conditions"]])
     if inst["a"]:
-        r["coefficients"] = {str(a): d for a, d in zip(inst["a"], inst["defs"])}
+        r["coefficients"] = {str(a): d for a, d in zip(inst["a"], inst["defs"], strict=True)}
         if coeffs_values:
             r["coefficient_values"] = {str(a): v for a, v in coeffs_values.items()}
     if num["u_fbl"] is not None:

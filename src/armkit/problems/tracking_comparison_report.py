@@ -1,6 +1,8 @@
-"""What the ``tracking-comparison`` kind reports besides its numbers: findings on which law
-uses the larger torque and where that changes, the comparison with stated answers
-(``[reference]``), and the derivation steps."""
+"""What the ``tracking-comparison`` kind reports besides its numbers.
+
+Findings on which law uses the larger torque and where that changes, the comparison with
+stated answers (``[reference]``), and the derivation steps.
+"""
 
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ SYMBOLIC_MAX_OPS = 3000
 
 
 def small_enough(*matrices) -> bool:
+    """Tell whether the matrices are small enough (``SYMBOLIC_MAX_OPS``) for symbolic checks."""
     return sum(sp.count_ops(e) for m in matrices for e in m) <= SYMBOLIC_MAX_OPS
 
 
@@ -34,8 +37,9 @@ def _fmt(values) -> str:
 
 
 def findings_larger(inst, larger, values, result: ProblemResult) -> None:
+    """Add a finding per joint on which law uses the larger torque, and when."""
     num = inst["numeric"]
-    for i, (cond, who) in enumerate(zip(inst["conditions"], larger), start=1):
+    for i, (cond, who) in enumerate(zip(inst["conditions"], larger, strict=True), start=1):
         text = (f"Joint {i}: |u_FBL,{i}| > |u_GLB,{i}| exactly when "
                 f"Δu_{i}·(u_FBL,{i} + u_GLB,{i}) > 0, i.e. {sp.sstr(cond)} > 0")
         if num["u_fbl"] is not None:
@@ -52,8 +56,9 @@ def findings_larger(inst, larger, values, result: ProblemResult) -> None:
 
 
 def break_even(conditions, values: dict) -> dict[str, dict[str, list[float]]]:
-    """For each joint and each coefficient, the positive values where the answer flips
-    with the other coefficients at their given values (real roots of the condition).
+    """Find, per joint and coefficient, the positive values where the answer flips.
+
+    The other coefficients are at their given values (real roots of the condition).
 
     Returns ``{"joint i": {"a_k": [roots]}}`` (only coefficients with a root).
     """
@@ -79,6 +84,7 @@ def break_even(conditions, values: dict) -> dict[str, dict[str, list[float]]]:
 
 
 def findings_break_even(flips: dict, values: dict, result: ProblemResult) -> None:
+    """Add a finding per joint on the coefficient values where the larger-torque law changes."""
     for joint, per in flips.items():
         parts = []
         for name, roots in per.items():
@@ -121,6 +127,7 @@ def _stated_vector(reference, key: str, names: dict) -> sp.Matrix:
 
 
 def compare_references(spec, robot, inst, larger, values, result: ProblemResult) -> None:
+    """Compare the spec's ``[reference]`` answers with the results, adding a finding each."""
     from armkit.references import compare_claim, compare_expression
 
     reference = spec.table("reference")
@@ -155,7 +162,8 @@ def compare_references(spec, robot, inst, larger, values, result: ProblemResult)
             ref_c = compare_expression(key, _stated_vector(reference, key, names),
                                        inst["c_model"], what="c(q, q̇) in the coefficients")
             if not ref_c.agrees:
-                state = {**dict(zip(robot.q, inst["q"])), **dict(zip(robot.dq, inst["dq"]))}
+                state = {**dict(zip(robot.q, inst["q"], strict=True)),
+                         **dict(zip(robot.dq, inst["dq"], strict=True))}
                 at_t = _stated_vector(reference, key, names).subs(state).applyfunc(sp.expand)
                 same = all(sp.expand(x) == 0 for x in (at_t - inst["c"]))
                 ref_c = replace(ref_c, detail=ref_c.detail + f"; at t* the stated c evaluates to "
@@ -196,6 +204,7 @@ def compare_references(spec, robot, inst, larger, values, result: ProblemResult)
 
 
 def derivation_steps(eom, ref, fbl, glb, delta_general, inst, values, arm) -> list[Step]:
+    """Return the derivation steps of the comparison, as a solution sheet shows them."""
     steps = [Step("The two control laws", "Feedback linearization (computed torque) and the "
                   "Lyapunov-based law with global asymptotic convergence (Paden–Panja), with "
                   r"$e = q_d - q$, $\dot e = \dot q_d - \dot q$ and the same PD gains; $S$ is "
@@ -220,7 +229,7 @@ def derivation_steps(eom, ref, fbl, glb, delta_general, inst, values, arm) -> li
              rf"g(q) = {latex(inst['g_model'])}"]
     if inst["a"]:
         model = [rf"{latex(a)} = {latex(d)}" + (rf" = {values[a]:.5g}" if a in values else "")
-                 for a, d in zip(inst["a"], inst["defs"])] + model
+                 for a, d in zip(inst["a"], inst["defs"], strict=True)] + model
     text = "The model in its dynamic coefficients:" if inst["a"] else "The model:"
     if arm is not None:
         text += (f" link values from the anthropometric table ({SOURCE}) for a body of "

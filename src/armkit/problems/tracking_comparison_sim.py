@@ -1,6 +1,8 @@
-"""The ``[simulate]`` part of the ``tracking-comparison`` kind and its figures: every law
-tracks q_d(t) from an initial error with the true model and with perturbed dynamic
-coefficients (figures and a summary table); the torques at t* against one coefficient.
+"""The ``[simulate]`` part of the ``tracking-comparison`` kind and its figures.
+
+Every law tracks q_d(t) from an initial error with the true model and with perturbed
+dynamic coefficients (figures and a summary table); the torques at t* against one
+coefficient.
 """
 
 from __future__ import annotations
@@ -30,8 +32,9 @@ COLORS = {"fbl": "tab:blue", "glb": "tab:red", "slotine-li": "tab:green",
 
 
 def controller_family(eom, result: ProblemResult | None = None) -> tuple[ParametricModel, str]:
-    """The controller's model with the dynamic coefficients (else the link parameters) as
-    inputs, and a word saying which.
+    """Return the controller's model and a word saying which parameters are its inputs.
+
+    The inputs are the dynamic coefficients (else the link parameters).
     """
     robot = eom.robot
     params = dict(robot.params)
@@ -58,8 +61,9 @@ def _check_pd(controller: ParametricModel, values: np.ndarray, q: np.ndarray) ->
 
 def run_simulation(spec, context: SolveContext, eom, ref, gains, sim: dict,
                    result: ProblemResult, plant=None) -> list[TrackingRun]:
-    """Simulate, then add results, findings, a step and the figures to ``result``
-    (``plant``: the compiled true model, default ``eom.numeric()``).
+    """Simulate, then add results, findings, a step and the figures to ``result``.
+
+    ``plant`` is the compiled true model, default ``eom.numeric()``.
     """
     n = eom.robot.n
     T, dt = sim["T"], sim["dt"]
@@ -112,7 +116,8 @@ def _report(runs, controller, family, factors, T, dt, context, result: ProblemRe
     result.results["simulation_settings"] = {
         "T": T, "dt": dt, "perturbed_parameters": family,
         "control": "sampled" if sampled else "continuous",
-        "perturbation_factors": {str(s): float(f) for s, f in zip(controller.theta, factors)}}
+        "perturbation_factors": {str(s): float(f)
+                                 for s, f in zip(controller.theta, factors, strict=True)}}
     diverged = [run for run in runs if run.diverged_at is not None]
     if diverged:
         how = (f" with the controller sampled every dt = {dt:g} s (zero-order hold)" if sampled
@@ -134,7 +139,8 @@ def _report(runs, controller, family, factors, T, dt, context, result: ProblemRe
                     f"{_cell(s['error_max_second_half'], '.3g')} | "
                     f"{_cell(s['error_final'], '.3g')} | {_cell(s['torque_max'], '.4g')} | "
                     f"{_cell(s['torque_rms'], '.4g')} |")
-    factors_text = ", ".join(f"{s} × {f:g}" for s, f in zip(controller.theta, factors))
+    factors_text = ", ".join(f"{s} × {f:g}"
+                             for s, f in zip(controller.theta, factors, strict=True))
     sub = runs[0].summary.get("substeps", 1)
     split = (f" (split into {sub} RK4 substeps: the light arm with these gains makes the closed "
              "loop stiff)" if sub > 1 else "")
@@ -161,7 +167,7 @@ def _report(runs, controller, family, factors, T, dt, context, result: ProblemRe
 
 
 def _cell(value: float, fmt: str) -> str:
-    """A table number, or "—" when it is not finite (a diverged run)."""
+    """Format a table number, or "—" when it is not finite (a diverged run)."""
     return format(value, fmt) if np.isfinite(value) else "—"
 
 
@@ -239,8 +245,11 @@ def _figures(runs: list[TrackingRun], context: SolveContext) -> list[Figure]:
 
 def sensitivity_figure(inst: dict, values: dict, flips: dict, context: SolveContext
                        ) -> list[Figure]:
-    """|u_FBL,i| and |u_GLB,i| at t* against the coefficient whose break-even value is
-    relatively closest to its given value (none when no coefficient flips an answer)."""
+    """Plot |u_FBL,i| and |u_GLB,i| at t* against one coefficient.
+
+    The coefficient is the one whose break-even value is relatively closest to its given
+    value (none when no coefficient flips an answer).
+    """
     best = None
     for per in flips.values():
         for name, roots in per.items():
