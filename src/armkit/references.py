@@ -1,5 +1,8 @@
-"""Comparing answers stated elsewhere (a textbook, a hand-written solution) with what
-armkit computed. Never used to adjust a computation: only to report agree/disagree."""
+"""Compare answers stated elsewhere with what armkit computed.
+
+The answers come from a textbook or a hand-written solution. Never used to adjust a
+computation: only to report agree/disagree.
+"""
 
 from __future__ import annotations
 
@@ -54,7 +57,8 @@ def compare_expression(name: str, stated: Any, computed: Any, *, rng: np.random.
     worst, where = 0.0, None
     scale = 0.0
     for _ in range(samples):
-        values = {s: float(v) for s, v in zip(symbols, rng.uniform(0.3, 1.7, len(symbols)))}
+        values = {s: float(v)
+                  for s, v in zip(symbols, rng.uniform(0.3, 1.7, len(symbols)), strict=True)}
         d = np.array(difference.subs(values).evalf(), dtype=complex).real
         ref = np.array(b.subs(values).evalf(), dtype=complex).real
         scale = max(scale, float(np.abs(ref).max()))

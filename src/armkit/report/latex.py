@@ -1,4 +1,4 @@
-"""Textbook LaTeX: ``sin(q1 + q2)`` prints as :math:`s_{12}`, ``dq1`` as :math:`\\dot q_1`.
+r"""Textbook LaTeX: ``sin(q1 + q2)`` prints as :math:`s_{12}`, ``dq1`` as :math:`\dot q_1`.
 
 The shorthand applies when the argument of ``sin``/``cos`` is a plain sum of joint
 variables ``q1 .. q9`` (each with coefficient one), as in De Luca's lecture slides and
