@@ -11,9 +11,26 @@ from armkit.model import PlanarBody, PlanarLink, derive_dynamics, planar_bodies,
 from armkit.model import cache as cache_module
 from armkit.model.compile import PARALLEL_MIN_BATCH, compile_matrix, numba_available
 from armkit.model.kinematics import geometric_jacobian, time_derivative
-from armkit.model.numeric import compile_dynamics, numeric_function
+from armkit.model.numeric import compile_dynamics, substitute
 
 BACKENDS = ["numpy"] + (["numba"] if numba_available() else [])
+
+
+def lambdified(matrix, groups, params=None):
+    """An independent oracle: ``sympy.lambdify`` of the plain matrix, no code generator of
+    armkit's, evaluated entry by entry over a batch."""
+    m = substitute(sp.Matrix(matrix), params)
+    flat = [s for g in groups for s in g]
+    func = sp.lambdify(flat, list(m), modules="numpy")
+
+    def evaluate(*arrays):
+        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+        columns = [np.broadcast_to(a, batch + a.shape[-1:])[..., i] for a in arrays
+                   for i in range(a.shape[-1])]
+        values = [np.broadcast_to(np.asarray(v, dtype=float), batch) for v in func(*columns)]
+        return np.stack(values, axis=-1).reshape(batch + m.shape)
+
+    return evaluate
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -71,7 +88,7 @@ def test_every_compiled_function_equals_its_source(make, backend):
     fast = compile_dynamics(robot, backend=backend)
     for name, (matrix, groups) in sources(robot).items():
         arrays = random_inputs(groups, rng)
-        reference = numeric_function(matrix, groups, params=robot.params)(*arrays)
+        reference = lambdified(matrix, groups, params=robot.params)(*arrays)
         f = fast.functions[name]
         np.testing.assert_allclose(f(*arrays), reference, rtol=1e-10, atol=1e-10,
                                    err_msg=name)
@@ -94,7 +111,7 @@ def test_puma_compiled_functions_equal_their_sources(backend):
         matrix, groups = table[name]
         arrays = random_inputs(groups, rng)
         f = compile_matrix(matrix, groups, backend=backend)
-        np.testing.assert_allclose(f(*arrays), numeric_function(matrix, groups)(*arrays),
+        np.testing.assert_allclose(f(*arrays), lambdified(matrix, groups)(*arrays),
                                    rtol=1e-10, atol=1e-10, err_msg=name)
 
 
@@ -107,7 +124,7 @@ def test_batches_broadcast_and_threaded_batches_agree():
     other = rng.uniform(-3, 3, (1,))
     out = f(big, other)  # second input broadcast over the batch
     assert out.shape == (PARALLEL_MIN_BATCH + 5, 2, 2)
-    reference = numeric_function(matrix, [(x,), (y,)])(big, np.broadcast_to(other, big.shape))
+    reference = lambdified(matrix, [(x,), (y,)])(big, np.broadcast_to(other, big.shape))
     np.testing.assert_allclose(out, reference, rtol=1e-12, atol=1e-12)
     grid = f(rng.uniform(-1, 1, (3, 4, 1)), rng.uniform(-1, 1, (3, 4, 1)))
     assert grid.shape == (3, 4, 2, 2)
@@ -185,3 +202,16 @@ def test_one_state_kernel_agrees_and_other_inputs_go_the_general_way():
     with pytest.raises(ValueError, match="expected 2 input arrays"):
         f(np.zeros(2))
     assert f(np.zeros(2), np.zeros(1)).shape == (2, 2)
+
+
+def test_equal_matrices_compile_once_per_process():
+    x, y, k = sp.symbols("x y k")
+    first = compile_matrix(sp.Matrix([[k * sp.cos(x) + y]]), [(x, y)], params={k: 2.0},
+                           backend="numpy")
+    a, b = sp.symbols("a b")  # other names, the same function of the inputs' positions
+    again = compile_matrix(sp.Matrix([[2 * sp.cos(a) + b]]), [(a, b)], backend="numpy")
+    assert again is first
+    other = compile_matrix(sp.Matrix([[k * sp.cos(x) + y]]), [(x, y)], params={k: 3.0},
+                           backend="numpy")
+    assert other is not first
+    np.testing.assert_allclose(other(np.array([0.0, 1.0])) - first(np.array([0.0, 1.0])), 1.0)

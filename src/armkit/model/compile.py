@@ -14,8 +14,9 @@ batch axes, and the result has shape ``batch + matrix.shape``. The generated cod
 
 Backends were chosen by measurement (docs/performance.md). Kernels are written under the
 cache directory (:func:`armkit.model.cache.cache_dir`) named by the hash of their source,
-so numba's own on-disk cache makes a model compile once per machine, and
-:func:`compile_dynamics` keeps one set of compiled functions per model in memory.
+so numba's own on-disk cache makes a model compile once per machine; in memory,
+:func:`compile_matrix` returns the function it built before for an equal matrix (after
+substitution), and :func:`compile_dynamics` keeps one set of compiled functions per model.
 """
 
 from __future__ import annotations
@@ -42,6 +43,10 @@ PARALLEL_MIN_BATCH = 4096
 """Batches at least this large are split over threads (the kernels release the GIL)."""
 
 _POOL: list = []
+_COMPILED_MATRICES: dict = {}
+_COMPILED_MATRICES_MAX = 512
+"""Compiled functions kept in memory, keyed by backend, shape, input sizes and the
+entries after substitution and renaming (so equal matrices compile once per process)."""
 
 
 def _pool():
@@ -463,6 +468,10 @@ def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
     shape, entries, symbols = _prepare(matrix, inputs, params, what)
+    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries))
+    found = _COMPILED_MATRICES.get(key)
+    if found is not None:  # the same matrix (after substitution) compiled before
+        return found
     prelude, replaced = _trig_prelude(entries, symbols)
     replacements, reduced = sp.cse([e for _, e in prelude] + replaced,
                                    symbols=sp.numbered_symbols("_t"))
@@ -491,7 +500,11 @@ def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp
     module = _load(source, on_disk=backend == "numba")
     if backend == "numba" and module.serial is None:
         backend = "numpy"
-    return CompiledFunction(tuple(shape), sizes, backend, source, operations, module)
+    compiled = CompiledFunction(tuple(shape), sizes, backend, source, operations, module)
+    if len(_COMPILED_MATRICES) >= _COMPILED_MATRICES_MAX:
+        _COMPILED_MATRICES.clear()
+    _COMPILED_MATRICES[key] = compiled
+    return compiled
 
 
 def _order(statements):

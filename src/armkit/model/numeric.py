@@ -1,9 +1,11 @@
 """Numeric functions of symbolic results: SymPy -> NumPy, batched over leading axes.
 
 :func:`numeric_function` turns a matrix expression into a function of arrays; inputs
-may carry leading batch axes and the output gets shape ``batch + matrix.shape``.
-Common subexpressions are shared (``cse``). The fast compiled path (issue "Speed")
-builds on the same interface.
+may carry leading batch axes and the output gets shape ``batch + matrix.shape``. It is
+:func:`armkit.model.compile.compile_matrix` with the NumPy backend (shared common
+subexpressions, angle-addition trigonometry, no compile step): the route for one-off and
+moderate evaluations; :func:`compile_dynamics` and ``compile_matrix(backend="auto")`` give
+numba kernels for hot loops.
 """
 
 from __future__ import annotations
@@ -14,8 +16,6 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 import sympy as sp
-
-from armkit.errors import SpecError
 
 
 def substitute(matrix: sp.MatrixBase | sp.Expr, params: Mapping[sp.Symbol, float] | None):
@@ -45,36 +45,9 @@ def numeric_function(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[
     >>> f(np.array([[0.0, 2.0], [np.pi, 3.0]])).shape
     (2, 2, 2)
     """
-    m = sp.Matrix(matrix) if isinstance(matrix, sp.MatrixBase) else sp.Matrix([[matrix]])
-    m = substitute(m, params)
-    flat_inputs = [s for group in inputs for s in group]
-    leftover = m.free_symbols - set(flat_inputs)
-    if leftover:
-        names = ", ".join(sorted(map(str, leftover)))
-        raise SpecError(f"{what} needs numeric values for {names} (give them in [params])")
-    shape = m.shape
-    entries = list(m)
-    func = sp.lambdify(flat_inputs, entries, modules="numpy", cse=True)
-    sizes = [len(group) for group in inputs]
+    from armkit.model.compile import compile_matrix
 
-    def evaluate(*arrays: np.ndarray) -> np.ndarray:
-        if len(arrays) != len(sizes):
-            raise ValueError(f"expected {len(sizes)} input arrays, got {len(arrays)}")
-        columns = []
-        batch: tuple = ()
-        for array, size in zip(arrays, sizes, strict=True):
-            a = np.asarray(array, dtype=float)
-            if a.shape[-1:] != (size,):
-                raise ValueError(f"expected an array with last axis {size}, got shape {a.shape}")
-            batch = np.broadcast_shapes(batch, a.shape[:-1])
-            columns.extend(a[..., i] for i in range(size))
-        values = func(*columns)
-        out = np.empty(batch + (len(entries),))
-        for i, v in enumerate(values):
-            out[..., i] = v
-        return out.reshape(batch + shape)
-
-    return evaluate
+    return compile_matrix(matrix, inputs, params=params, backend="numpy", what=what)
 
 
 @dataclass(frozen=True)
