@@ -312,7 +312,6 @@ class CompiledFunction:
     _entry: Callable = field(init=False, repr=False)
     _one: Callable | None = field(init=False, repr=False)
     _width: int = field(init=False, repr=False)
-    _vectors: tuple = field(init=False, repr=False)
     _one_ready: bool = field(init=False, repr=False, default=False)
 
     def __post_init__(self):
@@ -322,7 +321,6 @@ class CompiledFunction:
         object.__setattr__(self, "_one", getattr(self._module, "one", None)
                            if numba_backend else None)
         object.__setattr__(self, "_width", int(np.prod(self.shape, dtype=np.int64)))
-        object.__setattr__(self, "_vectors", tuple((size,) for size in self.sizes))
 
     def __call__(self, *arrays, out: np.ndarray | None = None) -> np.ndarray:
         """Evaluate at a state or a batch of states.
@@ -374,7 +372,7 @@ class CompiledFunction:
             result = np.empty(batch + self.shape)
         else:
             result = out
-            if not (isinstance(out, np.ndarray) and out.dtype == np.float64
+            if not (isinstance(out, np.ndarray) and out.dtype == _FLOAT
                     and out.shape == batch + self.shape and out.flags.c_contiguous
                     and out.flags.writeable):
                 raise ValueError(f"out must be a writable C-contiguous float64 array of "
@@ -398,13 +396,13 @@ class CompiledFunction:
         compiles (or loads) the kernel for these types and stops it compiling, so that
         afterwards any other types raise TypeError at once and go the general way.
         """
-        result = np.empty(self.shape)
-        if len(arrays) != len(self._vectors):
+        if len(arrays) != len(self.sizes):
             return None
-        for a, vector in zip(arrays, self._vectors, strict=True):
-            if not (type(a) is np.ndarray and a.shape == vector and a.dtype == _FLOAT
+        for a, size in zip(arrays, self.sizes, strict=True):
+            if not (type(a) is np.ndarray and a.shape == (size,) and a.dtype == _FLOAT
                     and a.flags.c_contiguous and a.flags.writeable):
                 return None
+        result = np.empty(self.shape)
         self._one(*arrays, result)
         self._one.disable_compile()
         object.__setattr__(self, "_one_ready", True)
