@@ -334,18 +334,21 @@ class CompiledFunction:
             (reusing one buffer across calls saves allocating, and first touching, the
             result each time).
         """
-        if self._one_ready and out is None:  # one state: the low-latency kernel
-            result = np.empty(self.shape)
-            try:
-                self._one(*arrays, result)
-                return result
-            except (TypeError, ValueError):  # other types or a wrong length: see below
-                pass
-        elif self._one is not None and out is None and arrays and type(
+        # one state: the low-latency kernel; batches never reach it (numba takes ~90 us to
+        # refuse a call it has no signature for)
+        if self._one is not None and out is None and arrays and type(
                 arrays[0]) is np.ndarray and arrays[0].ndim == 1:
-            result = self._first_state(arrays)
-            if result is not None:
-                return result
+            if not self._one_ready:
+                result = self._first_state(arrays)
+                if result is not None:
+                    return result
+            else:
+                result = np.empty(self.shape)
+                try:
+                    self._one(*arrays, result)
+                    return result
+                except (TypeError, ValueError):  # other types or a wrong length: see below
+                    pass
         if len(arrays) != len(self.sizes):
             raise ValueError(f"expected {len(self.sizes)} input arrays, got {len(arrays)}")
         values = [np.asarray(a, dtype=float) for a in arrays]
