@@ -40,12 +40,12 @@ quick: runtime
 	$(BIN)/armkit solve --quick
 
 test: install browser
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 # the edit loop: everything but the slow tests (numba compiles, cross-library checks,
 # the browser, whole-exam and example runs), in well under two minutes
 test-fast: install
-	$(BIN)/python -m pytest -m "not slow" -q
+	$(BIN)/python -m pytest -n auto -m "not slow" -q
 
 bench: install
 	$(BIN)/armkit bench
