@@ -18,6 +18,8 @@ KIND_PACKAGES = {
     "interaction-matrix": "armkit.kinds.interaction_matrix",
     "obstacle-avoidance": "armkit.kinds.obstacle_avoidance",
     "redundancy": "armkit.kinds.redundancy",
+    "regulation": "armkit.kinds.regulation",
+    "collision-detection": "armkit.kinds.collision_detection",
 }
 """``kind`` string -> the package whose ``KIND`` implements it (imported on first use)."""
 

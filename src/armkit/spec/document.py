@@ -36,6 +36,8 @@ KINDS = (
     "interaction-matrix",
     "obstacle-avoidance",
     "redundancy",
+    "regulation",
+    "collision-detection",
 )
 COMMON_KEYS = ("armkit", "kind", "title", "statement", "symbols", "positive", "params",
                "reference")
@@ -50,6 +52,9 @@ KIND_SECTIONS: dict[str, tuple[str, ...]] = {
     "obstacle-avoidance": ("robot", "task", "obstacle", "sensor", "controllers", "simulate",
                            "sweep", "evaluate"),
     "redundancy": ("robot", "tasks", "limits", "evaluate", "simulate"),
+    "regulation": ("robot", "control", "model", "simulate"),
+    "collision-detection": ("robot", "trajectory", "gains", "contact", "observer", "model",
+                            "noise", "simulate"),
 }
 """The top-level sections each kind reads besides :data:`COMMON_KEYS` (``docs/spec-format.md``)."""
 TOP_LEVEL_KEYS = set(COMMON_KEYS).union(*KIND_SECTIONS.values())
