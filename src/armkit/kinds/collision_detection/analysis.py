@@ -31,6 +31,7 @@ class Outcome:
     force_rank: int
     force_at: float
     residual_before_contact: float
+    residual_outside: np.ndarray
     residual_vs_lag: float
     residual_vs_joint_space: float
     lag_bound: float
@@ -87,12 +88,14 @@ def evaluate(inputs: CollisionInputs, result: CollisionRun, jacobian) -> Outcome
         estimate, rank = force_estimate(jacobian(result.q[last]), r[last])
         at = float(t[last])
     before = t < c.t_start
+    outside = ~((t >= c.t_start) & (t <= c.t_end + settle))
     tau_rate = np.abs(np.diff(result.tau_ext[inside], axis=0)).max(initial=0.0) / max(
         float(np.median(np.diff(t))), 1e-12)
     return Outcome(
         run=result, detection=detection, settle=settle, force_estimate=estimate,
         force_rank=rank, force_at=at,
         residual_before_contact=float(np.abs(r[before]).max(initial=0.0)),
+        residual_outside=np.abs(r[outside]).max(axis=0, initial=0.0),
         residual_vs_lag=float(np.abs(r - result.lag).max()),
         residual_vs_joint_space=float(np.abs(r - result.residual_joint_space).max()),
         lag_bound=float(tau_rate / k_min))

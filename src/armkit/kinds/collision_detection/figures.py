@@ -37,7 +37,8 @@ def residuals(inputs: CollisionInputs, outcome: Outcome, path: Path) -> None:
     if outcome.detection.detected_at is not None:
         for ax in axes[:, 0]:
             ax.axvline(outcome.detection.detected_at, color="tab:red", lw=0.8, ls=":")
-    axes[0, 0].legend(fontsize=7, ncol=3, loc="upper left")
+    axes[0, 0].legend(fontsize=7, ncol=3, loc="lower left", bbox_to_anchor=(0, 1.02, 1, 0.2),
+                      mode="expand", borderaxespad=0)
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
     fig.savefig(path)

@@ -59,6 +59,7 @@ def _results(inputs: CollisionInputs, outcome: Outcome) -> dict[str, Any]:
         "control_law": inputs.law,
         "model_exact": inputs.scale.exact,
         "residual_before_contact_max": outcome.residual_before_contact,
+        "residual_outside_contact_max": outcome.residual_outside.tolist(),
         "residual_vs_lag_max": outcome.residual_vs_lag,
         "residual_vs_joint_space_max": outcome.residual_vs_joint_space,
         "lag_bound": outcome.lag_bound,
@@ -83,7 +84,9 @@ def _findings(inputs: CollisionInputs, outcome: Outcome) -> list[str]:
              f"isolated link {d.isolated_link}: the contact is on link {c.link}"
              + ("" if d.isolated_link == c.link else " (isolation WRONG or incomplete)"),
              f"{d.false_alarms} false alarms outside the contact window and its "
-             f"{outcome.settle:.3g} s decay"]
+             f"{outcome.settle:.3g} s decay; outside it |r| reaches "
+             f"{np.round(outcome.residual_outside, 4).tolist()} N m (thresholds "
+             f"{np.round(inputs.threshold, 4).tolist()} N m)"]
     if inputs.scale.exact and inputs.q_std == 0 and inputs.dq_std == 0:
         found.append(f"without contact the residual stays within "
                      f"{outcome.residual_before_contact:.2e} N m (exact model, no noise)")

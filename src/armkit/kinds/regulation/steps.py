@@ -41,8 +41,7 @@ def _vector(values: Sequence[float] | np.ndarray, digits: int = 6) -> str:
 def law_steps(reg: Regulation, exact: bool) -> list[Step]:
     """Return the law, the closed loop and the equilibrium equation of the robot."""
     n = len(reg.q)
-    equations = [sp.Eq(sp.nsimplify(lhs, rational=True), sp.nsimplify(rhs, rational=True))
-                 for lhs, rhs in zip(sp.Matrix(reg.Kp) * reg.error,
+    equations = [sp.Eq(lhs, rhs) for lhs, rhs in zip(sp.Matrix(reg.Kp) * reg.error,
                                      reg.gravity - reg.compensation, strict=True)]
     model = ("the controller's model is exact" if exact else
              "the controller's model of the link parameters is wrong ([model] scale)")

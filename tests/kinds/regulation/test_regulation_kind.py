@@ -1,0 +1,78 @@
+"""The ``regulation`` kind: reading errors located, and the built-in specs solved end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from armkit.errors import SpecError
+from armkit.kinds import SolveContext, get_kind
+from armkit.kinds.regulation.inputs import read
+from armkit.spec import load_spec, parse_spec
+
+ARM = """armkit = 1
+kind = "regulation"
+[[robot.planar]]
+joint = "R"
+length = 1
+com = 0.5
+mass = 1
+inertia = 0.1
+[[robot.planar]]
+joint = "{joint}"
+length = 1
+com = 0.5
+mass = 1
+inertia = 0.1
+[robot]
+gravity = [0, -9.81]
+"""
+CONTROL = """[control]
+law = "{law}"
+Kp = {Kp}
+Kd = 5
+qd = [0.5, 0]
+"""
+
+
+def _error(text: str) -> SpecError:
+    with pytest.raises(SpecError) as info:
+        read(parse_spec(text, "bad.toml"))
+    return info.value
+
+
+def test_bad_law_gain_and_range_are_located():
+    error = _error(ARM.format(joint="R") + CONTROL.format(law="pid", Kp=20))
+    assert "pid" in error.message and error.line == 18
+    error = _error(ARM.format(joint="R") + CONTROL.format(law="pd", Kp=-1))
+    assert "positive definite" in error.message
+    error = _error(ARM.format(joint="P") + CONTROL.format(law="pd", Kp=20))
+    assert "q_min and q_max" in error.message
+    error = _error(ARM.format(joint="R") + CONTROL.format(law="pd", Kp=20)
+                   + "[model]\nscale = {m9 = 2}\n")
+    assert "m9" in error.message
+
+
+def test_prismatic_robot_with_a_range():
+    text = (ARM.format(joint="P") + CONTROL.format(law="pd-constant-gravity", Kp=40)
+            + "q_min = [-3, -1]\nq_max = [3, 1]\n")
+    inputs = read(parse_spec(text, "ok.toml"))
+    assert inputs.q_min is not None and inputs.q_min.tolist() == [-3, -1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["model-based/regulation-2r", "model-based/regulation-3r"])
+def test_builtins_solve(name, tmp_path):
+    kind = get_kind("regulation")
+    result = kind.solve(kind.read(load_spec(name)), SolveContext("reg", tmp_path))
+    r = result.results
+    assert r["certificate"]["complete"] and r["converged"]
+    assert max(r["equilibria_residual"]) < 1e-10
+    assert r["lyapunov"]["dV_plus_damping"] == 0
+    if name.endswith("2r"):  # PD without gravity and low gains: three equilibria
+        assert len(r["equilibria"]) == 3 and r["equilibria_stable"] == [True, False, True]
+        assert r["gain_condition"]["verdict"] == "fails"
+    else:  # above the bound: one equilibrium, off the goal because the model is wrong
+        assert len(r["equilibria"]) == 1 and r["gain_condition"]["verdict"] == "holds"
+        assert np.abs(r["steady_state_error"][0]).max() > 1e-3
+    assert len(result.figures) == (2 if name.endswith("2r") else 1)
