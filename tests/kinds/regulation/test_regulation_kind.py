@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from armkit.errors import SpecError
 from armkit.kinds import SolveContext, get_kind
@@ -76,3 +77,18 @@ def test_builtins_solve(name, tmp_path):
         assert len(r["equilibria"]) == 1 and r["gain_condition"]["verdict"] == "holds"
         assert np.abs(r["steady_state_error"][0]).max() > 1e-3
     assert len(result.figures) == (2 if name.endswith("2r") else 1)
+
+
+def test_exact_gravity_compensation_is_solved_symbolically():
+    from dataclasses import replace
+
+    from armkit.kinds.regulation import analysis
+
+    inputs = replace(read(load_spec("model-based/regulation-2r")), law="pd-gravity")
+    reg = analysis.build_regulation(inputs)
+    outcome = analysis.symbolic_equilibria(reg)
+    q1, q2 = inputs.robot.q
+    assert outcome.solutions == [{q1: sp.pi / 4, q2: 0}]
+    # PD alone mixes q and sin/cos(q): no closed form is attempted, and the result says why
+    pd = analysis.build_regulation(read(load_spec("model-based/regulation-2r")))
+    assert "transcendental" in analysis.symbolic_equilibria(pd).note

@@ -28,6 +28,7 @@ class Outcome:
     detection: Detection
     settle: float
     force_estimate: np.ndarray | None
+    force_observable: np.ndarray | None
     force_rank: int
     force_at: float
     residual_before_contact: float
@@ -83,9 +84,11 @@ def evaluate(inputs: CollisionInputs, result: CollisionRun, jacobian) -> Outcome
     detection = detect(t, r, np.array(inputs.threshold), c.t_start, c.t_end, settle)
     inside = np.flatnonzero((t >= c.t_start) & (t < c.t_end))
     last = inside[-1] if len(inside) else None
-    estimate, rank, at = None, 0, float("nan")
+    estimate, observable, rank, at = None, None, 0, float("nan")
     if last is not None:
-        estimate, rank = force_estimate(jacobian(result.q[last]), r[last])
+        Jc = jacobian(result.q[last])
+        estimate, rank = force_estimate(Jc, r[last])
+        observable = np.linalg.pinv(Jc.T) @ (Jc.T @ np.array(c.force))  # F on range(J_c)
         at = float(t[last])
     before = t < c.t_start
     outside = ~((t >= c.t_start) & (t <= c.t_end + settle))
@@ -93,6 +96,7 @@ def evaluate(inputs: CollisionInputs, result: CollisionRun, jacobian) -> Outcome
         float(np.median(np.diff(t))), 1e-12)
     return Outcome(
         run=result, detection=detection, settle=settle, force_estimate=estimate,
+        force_observable=observable,
         force_rank=rank, force_at=at,
         residual_before_contact=float(np.abs(r[before]).max(initial=0.0)),
         residual_outside=np.abs(r[outside]).max(axis=0, initial=0.0),

@@ -70,6 +70,7 @@ def _results(inputs: CollisionInputs, outcome: Outcome) -> dict[str, Any]:
     if outcome.force_estimate is not None:
         results.update(force_estimate=outcome.force_estimate.tolist(),
                        force_true=np.array(inputs.contact.force).tolist(),
+                       force_observable=np.asarray(outcome.force_observable).tolist(),
                        force_estimate_at=outcome.force_at,
                        force_observable_rank=outcome.force_rank)
     return results
@@ -93,11 +94,15 @@ def _findings(inputs: CollisionInputs, outcome: Outcome) -> list[str]:
     found.append(f"the residual follows the first-order lag of J_cᵀF within "
                  f"{outcome.residual_vs_lag:.2e} N m and the joint-space residual within "
                  f"{outcome.residual_vs_joint_space:.2e} N m")
-    if outcome.force_estimate is not None:
-        rel = (np.linalg.norm(outcome.force_estimate - np.array(c.force))
-               / max(np.linalg.norm(np.array(c.force)), 1e-12))
+    if outcome.force_estimate is not None and outcome.force_observable is not None:
+        observable = outcome.force_observable
+        rel = (np.linalg.norm(outcome.force_estimate - observable)
+               / max(np.linalg.norm(observable), 1e-12))
+        full = len(observable) == outcome.force_rank
         found.append(f"force estimate at {outcome.force_at:.4g} s: "
                      f"{np.round(outcome.force_estimate, 4).tolist()} N (true "
-                     f"{np.array(c.force).tolist()} N, relative error {rel:.2e}; J_c of rank "
-                     f"{outcome.force_rank})")
+                     f"{np.array(c.force).tolist()} N"
+                     + ("" if full else f", of which {np.round(observable, 4).tolist()} N is "
+                        f"observable: J_c has rank {outcome.force_rank}")
+                     + f"; relative error {rel:.2e})")
     return found

@@ -201,7 +201,7 @@ def confirm(inputs: RegulationInputs, reg: Regulation, numeric: NumericRegulatio
     return Confirmation(starts, runs, reached, rest, confirmed, distance)
 
 
-def symbolic_equilibria(reg: Regulation, box: SearchBox) -> SolveOutcome:
+def symbolic_equilibria(reg: Regulation) -> SolveOutcome:
     """SymPy's solution of the equilibrium equations (1-2 joints, bounded effort)."""
     n = len(reg.q)
     if n > 2:

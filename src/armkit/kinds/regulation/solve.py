@@ -34,7 +34,7 @@ def solve(inputs: RegulationInputs, context: SolveContext) -> ProblemResult:
     equilibria = an.classify(numeric, certificate.roots)
     bound = an.gain_bound(reg, box)
     condition = an.gain_condition(reg, bound)
-    symbolic = an.symbolic_equilibria(reg, box)
+    symbolic = an.symbolic_equilibria(reg)
     reference = next((e.q for e in equilibria if e.stable), None)
     V = reg.lyapunov(None if reference is None else reference.tolist())
     V_dot, check = reg.lyapunov_derivative()
