@@ -59,7 +59,7 @@ def test_contact_errors_are_located():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["model-based/collision-2r", "model-based/collision-3r"])
+@pytest.mark.parametrize("name", ["model-based/collision-3r"])  # the 2R: tests/sim
 def test_builtins_solve(name, tmp_path):
     kind = get_kind("collision-detection")
     inputs = kind.read(load_spec(name))
@@ -74,3 +74,8 @@ def test_builtins_solve(name, tmp_path):
         assert r["residual_before_contact_max"] < 2e-9
         assert r["residual_vs_lag_max"] < 1e-7
         assert np.linalg.norm(np.subtract(r["force_estimate"], r["force_true"])) < 0.1
+
+
+def test_the_2r_builtin_reads():
+    inputs = read(load_spec("model-based/collision-2r"))
+    assert inputs.contact.link == 2 and inputs.scale.exact and inputs.q_std == 0

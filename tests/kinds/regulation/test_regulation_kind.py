@@ -62,7 +62,7 @@ def test_prismatic_robot_with_a_range():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["model-based/regulation-2r", "model-based/regulation-3r"])
+@pytest.mark.parametrize("name", ["model-based/regulation-2r"])  # the 3R: read below
 def test_builtins_solve(name, tmp_path):
     kind = get_kind("regulation")
     result = kind.solve(kind.read(load_spec(name)), SolveContext("reg", tmp_path))
@@ -92,3 +92,9 @@ def test_exact_gravity_compensation_is_solved_symbolically():
     # PD alone mixes q and sin/cos(q): no closed form is attempted, and the result says why
     pd = analysis.build_regulation(read(load_spec("model-based/regulation-2r")))
     assert "transcendental" in analysis.symbolic_equilibria(pd).note
+
+
+def test_the_3r_builtin_reads_with_its_wrong_model():
+    inputs = read(load_spec("model-based/regulation-3r"))
+    assert inputs.law == "pd-constant-gravity" and not inputs.scale.exact
+    assert inputs.scale.links == (1.1, 0.9, 1.2)

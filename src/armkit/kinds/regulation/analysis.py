@@ -169,7 +169,10 @@ def nearby_start(numeric: NumericRegulation, eq: Equilibrium, offset: float,
 
 def confirm(inputs: RegulationInputs, reg: Regulation, numeric: NumericRegulation,
             equilibria: list[Equilibrium], quick: bool) -> Confirmation:
-    """Simulate from near each equilibrium and from ``q0``; check rest at each equilibrium."""
+    """Simulate from near each equilibrium and from ``q0``; check rest at each equilibrium.
+
+    ``quick`` does not shorten these runs (a shorter one would not show them settle).
+    """
     plant = compile_dynamics(reg.eom, dict(inputs.robot.params), backend="numpy")
     settings = inputs.simulate
     n = len(reg.q)
@@ -185,7 +188,7 @@ def confirm(inputs: RegulationInputs, reg: Regulation, numeric: NumericRegulatio
         rest.append(float(np.abs(plant.forward(q, zero, numeric.torque(q, zero))).max()))
     probes = np.concatenate([starts, *(eq.q[None] for eq in equilibria)])
     rate = closed_loop_rate(plant, numeric.Kp, numeric.Kd, probes)
-    T = settings.T / 4 if quick else settings.T
+    T = settings.T  # also with --quick: a shorter run would not show the equilibria settle
     runs = simulate_feedback(plant, numeric.torque, starts, dq0, T=T, dt=settings.dt,
                              rate=rate, record_every=max(1, int(round(0.01 / settings.dt))))
     reached = [nearest(equilibria, runs.q[b, -1], runs.dq[b, -1]) for b in range(len(starts))]

@@ -35,18 +35,18 @@ def solve(inputs: RegulationInputs, context: SolveContext) -> ProblemResult:
     bound = an.gain_bound(reg, box)
     condition = an.gain_condition(reg, bound)
     symbolic = an.symbolic_equilibria(reg)
-    reference = next((e.q for e in equilibria if e.stable), None)
-    V = reg.lyapunov(None if reference is None else reference.tolist())
+    centre = next((k for k, e in enumerate(equilibria) if e.stable), None)
+    V = reg.lyapunov(None if centre is None else equilibria[centre].q.tolist())
     V_dot, check = reg.lyapunov_derivative()
     runs = an.confirm(inputs, reg, numeric, equilibria, context.quick)
     # record
     results = _results(inputs, certificate, equilibria, condition, symbolic, V, V_dot, check,
-                       runs, box)
+                       runs, box, centre)
     findings = _findings(inputs, certificate, equilibria, condition, check, runs)
     # present
     steps = [*st.law_steps(reg, inputs.scale.exact), st.box_step(box),
              st.equilibria_step(certificate, equilibria),
-             *st.lyapunov_steps(reg, V, V_dot, check), st.gain_step(bound, condition),
+             *st.lyapunov_steps(reg, V, V_dot, check, centre), st.gain_step(bound, condition),
              st.simulation_step(runs.reached, runs.confirmed, runs.runs.t[-1],
                                 inputs.simulate.q0)]
     figures = draw(reg, equilibria, runs, context.figures_dir, context.problem_id)
@@ -62,7 +62,7 @@ def solve(inputs: RegulationInputs, context: SolveContext) -> ProblemResult:
 
 
 def _results(inputs, certificate, equilibria, condition, symbolic, V, V_dot, check, runs,
-             box) -> dict[str, Any]:
+             box, centre) -> dict[str, Any]:
     q0_reached = runs.reached[-1]
     results: dict[str, Any] = {
         "law": inputs.law,
@@ -78,7 +78,8 @@ def _results(inputs, certificate, equilibria, condition, symbolic, V, V_dot, che
                         "box_lower": box.lower.tolist(), "box_upper": box.upper.tolist(),
                         "box_reason": box.reason},
         "gain_condition": condition,
-        "lyapunov": {"V": V, "dV": V_dot, "dV_plus_damping": check},
+        "lyapunov": {"V": V, "dV": V_dot, "dV_plus_damping": check,
+                     "centred_at": None if centre is None else centre + 1},
         "converged": bool(all(runs.confirmed) and q0_reached is not None),
         "simulations": {"confirmed": runs.confirmed, "reached": runs.reached,
                         "at_rest_acceleration": runs.at_rest_acceleration,

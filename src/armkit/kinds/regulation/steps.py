@@ -71,13 +71,16 @@ def box_step(box: SearchBox) -> Step:
                 "an interval-arithmetic bound over one period of the joint angles.", equations)
 
 
-def lyapunov_steps(reg: Regulation, V: sp.Expr, V_dot: sp.Expr, check: sp.Expr) -> list[Step]:
+def lyapunov_steps(reg: Regulation, V: sp.Expr, V_dot: sp.Expr, check: sp.Expr,
+                   centre: int | None) -> list[Step]:
     """Return the Lyapunov candidate, its derivative along the closed loop, and the check."""
     return [
         Step("Lyapunov function",
              "Kinetic energy plus the potential W whose gradient is the static part of the "
-             "closed loop, shifted to vanish at the equilibrium; W has a strict minimum where "
-             "∇²W = K_P + ∂(g − γ̂)/∂q is positive definite.",
+             "closed loop, shifted to vanish at the equilibrium"
+             + (f" q̄⁽{centre + 1}⁾ (the first stable one)" if centre is not None else
+                " (no stable one: the constant is left out)")
+             + "; W has a strict minimum where ∇²W = K_P + ∂(g − γ̂)/∂q is positive definite.",
              (r"V(q,\dot q) = \tfrac12 \dot q^T M(q) \dot q + W(q) - W(\bar q)",
               POTENTIAL_LATEX[reg.law], r"V = " + latex(V))),
         Step("Its derivative along the closed loop",
