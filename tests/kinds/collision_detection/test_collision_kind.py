@@ -70,10 +70,9 @@ def test_builtins_solve(name, tmp_path):
     assert r["false_alarms"] == 0
     samples = r["samples"]
     assert np.allclose(np.diff(samples["t"]), 0.01)
-    if name.endswith("2r"):  # exact model, no noise
-        assert r["residual_before_contact_max"] < 2e-9
-        assert r["residual_vs_lag_max"] < 1e-7
-        assert np.linalg.norm(np.subtract(r["force_estimate"], r["force_true"])) < 0.1
+    # 5 % model error and noise: the estimate is close, not exact
+    error = np.subtract(r["force_estimate"], r["force_observable"])
+    assert 0 < np.linalg.norm(error) < 0.2 * np.linalg.norm(r["force_true"])
 
 
 def test_the_2r_builtin_reads():

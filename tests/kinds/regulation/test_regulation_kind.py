@@ -98,3 +98,30 @@ def test_the_3r_builtin_reads_with_its_wrong_model():
     inputs = read(load_spec("model-based/regulation-3r"))
     assert inputs.law == "pd-constant-gravity" and not inputs.scale.exact
     assert inputs.scale.links == (1.1, 0.9, 1.2)
+
+
+def test_stated_equilibria_from_an_independent_grid_search_agree(tmp_path):
+    """Newton (scipy) from a 15 x 15 grid finds the same equilibria; stated, they agree."""
+    from scipy.optimize import fsolve
+
+    from armkit.kinds.regulation import analysis
+    from armkit.kinds.regulation.references import Stated, compare_all
+
+    inputs = read(load_spec("model-based/regulation-2r"))
+    reg = analysis.build_regulation(inputs)
+    numeric = reg.numeric()
+    roots: list[np.ndarray] = []
+    for a in np.linspace(-5, 7, 15):
+        for b in np.linspace(-6, 6, 15):
+            x, _, ok, _ = fsolve(numeric.residual, [a, b], full_output=True, xtol=1e-13)
+            if ok == 1 and not any(np.abs(x - r).max() < 1e-6 for r in roots):
+                roots.append(x)
+    box = analysis.search_box(reg, inputs)
+    found = analysis.find_equilibria(reg, box)
+    assert len(roots) == len(found.roots) == 3
+    results = {"equilibria": found.roots.tolist(), "equilibria_stable": [True, False, True],
+               "gain_condition": {"alpha": 26.0, "alpha_attained": 25.68}}
+    stated = (Stated("equilibria", np.round(sorted(roots, key=lambda r: r[0]), 4)),
+              Stated("unique", True), Stated("alpha", 20.0))
+    agree = [r.agrees for r in compare_all(stated, results)]
+    assert agree == [True, False, False]

@@ -16,6 +16,7 @@ import sympy as sp
 
 from armkit.control.regulation import LAWS, Law
 from armkit.errors import ModelError, PhysicalValueError
+from armkit.kinds.regulation.references import Stated, read_stated
 from armkit.model import Robot
 from armkit.numeric.arrays import frozen
 from armkit.sim.tracking import MAX_RK4_STEPS
@@ -77,6 +78,8 @@ class RegulationInputs:
         The range searched for equilibria (``None``: every real configuration).
     scale : ModelScale
     simulate : SimulationSettings
+    stated : tuple of Stated
+        The ``[reference]`` answers (:mod:`.references`).
     """
 
     spec: Spec
@@ -89,6 +92,7 @@ class RegulationInputs:
     q_max: np.ndarray | None
     scale: ModelScale
     simulate: SimulationSettings
+    stated: tuple[Stated, ...] = ()
 
 
 def read(spec: Spec) -> RegulationInputs:
@@ -117,8 +121,9 @@ def read(spec: Spec) -> RegulationInputs:
     q_min, q_max = joint_range(control, robot)
     scale = model_scale(spec, robot)
     simulate = simulation(spec.table("simulate"), n, np.array(qd, dtype=float).reshape(-1))
+    stated = read_stated(spec, n)
     return RegulationInputs(spec, robot, law, Kp, Kd, qd, q_min, q_max, scale,  # type: ignore[arg-type]
-                            simulate)
+                            simulate, stated)
 
 
 def check_sections(spec: Spec, name: str, sections: tuple[str, ...]) -> None:

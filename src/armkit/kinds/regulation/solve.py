@@ -18,6 +18,7 @@ from armkit.kinds.regulation import analysis as an
 from armkit.kinds.regulation import steps as st
 from armkit.kinds.regulation.figures import draw
 from armkit.kinds.regulation.inputs import NAME, RegulationInputs, model_error
+from armkit.kinds.regulation.references import compare_all
 from armkit.results import ProblemResult
 
 
@@ -42,7 +43,9 @@ def solve(inputs: RegulationInputs, context: SolveContext) -> ProblemResult:
     # record
     results = _results(inputs, certificate, equilibria, condition, symbolic, V, V_dot, check,
                        runs, box, centre)
-    findings = _findings(inputs, certificate, equilibria, condition, check, runs)
+    references = compare_all(inputs.stated, results)
+    findings = [*_findings(inputs, certificate, equilibria, condition, check, runs),
+                *(("Agrees: " if r.agrees else "Disagrees: ") + r.detail for r in references)]
     # present
     steps = [*st.law_steps(reg, inputs.scale.exact), st.box_step(box),
              st.equilibria_step(certificate, equilibria),
@@ -58,7 +61,14 @@ def solve(inputs: RegulationInputs, context: SolveContext) -> ProblemResult:
                f"{sum(runs.confirmed)}/{len(runs.confirmed)} confirmed in simulation")
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          statement=spec.statement, results=results, findings=findings,
-                         steps=steps, figures=figures, summary=summary)
+                         references=references, steps=steps, figures=figures,
+                         summary=summary + _agreement(references))
+
+
+def _agreement(references) -> str:
+    if not references:
+        return ""
+    return f"; references {sum(r.agrees for r in references)}/{len(references)} agree"
 
 
 def _results(inputs, certificate, equilibria, condition, symbolic, V, V_dot, check, runs,
