@@ -411,6 +411,7 @@ KEY_CONSTANTS = {
                                        "SIMULATE_KEYS", "REFERENCE_KEYS", "METHODS"),
     "armkit.kinds.regulation.inputs": ("CONTROL_KEYS", "MODEL_KEYS", "SIMULATE_KEYS"),
     "armkit.kinds.regulation.references": ("REFERENCE_KEYS",),
+    "armkit.kinds.collision_detection.references": ("REFERENCE_KEYS",),
     "armkit.kinds.collision_detection.inputs": ("GAIN_KEYS", "CONTACT_KEYS", "OBSERVER_KEYS",
                                                 "NOISE_KEYS", "SIMULATE_KEYS"),
 }

@@ -78,3 +78,16 @@ def test_builtins_solve(name, tmp_path):
 def test_the_2r_builtin_reads():
     inputs = read(load_spec("model-based/collision-2r"))
     assert inputs.contact.link == 2 and inputs.scale.exact and inputs.q_std == 0
+
+
+def test_stated_answers_are_compared():
+    from armkit.kinds.collision_detection.references import Stated, compare_all
+
+    results = {"detected_at": 0.503, "isolated_link": 2, "false_alarms": 0,
+               "force_estimate": [0.0, -9.96]}
+    stated = (Stated("detected_at", 0.5025), Stated("isolated_link", 1),
+              Stated("false_alarms", 0), Stated("force_estimate", np.array([0.0, -9.95])))
+    assert [r.agrees for r in compare_all(stated, results, 0.001)] == [True, False, True, True]
+    text = SPEC.format(t_start=0.1, point='"tip"') + "[reference]\nisolated_link = 0\n"
+    with pytest.raises(SpecError, match="isolated_link"):
+        read(parse_spec(text, "bad.toml"))

@@ -16,6 +16,7 @@ import sympy as sp
 
 from armkit.control.trajectory import JointTrajectory
 from armkit.errors import ModelError
+from armkit.kinds.collision_detection.references import Stated, read_stated
 from armkit.kinds.regulation.inputs import ModelScale, check_sections, model_scale, positive_gains
 from armkit.model import Robot
 from armkit.model import t as TIME
@@ -66,6 +67,7 @@ class CollisionInputs:
     seed: int
     T: float
     dt: float
+    stated: tuple[Stated, ...] = ()
 
 
 def read(spec: Spec) -> CollisionInputs:
@@ -111,7 +113,8 @@ def read(spec: Spec) -> CollisionInputs:
         gain=gain, threshold=threshold, scale=model_scale(spec, robot),
         q_std=noise.number("q_std", 0.0, minimum=0.0, maximum=0.1),
         dq_std=noise.number("dq_std", 0.0, minimum=0.0, maximum=1.0),
-        seed=noise.integer("seed", 0, minimum=0), T=T, dt=dt)
+        seed=noise.integer("seed", 0, minimum=0), T=T, dt=dt,
+        stated=read_stated(spec, len(contact.force)))
 
 
 def _trajectory(spec: Spec, n: int) -> JointTrajectory:

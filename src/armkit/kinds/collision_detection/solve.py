@@ -16,6 +16,7 @@ from armkit.kinds.base import SolveContext
 from armkit.kinds.collision_detection.analysis import Outcome, run
 from armkit.kinds.collision_detection.figures import draw
 from armkit.kinds.collision_detection.inputs import NAME, CollisionInputs
+from armkit.kinds.collision_detection.references import compare_all
 from armkit.kinds.collision_detection.steps import derivation_steps, outcome_step
 from armkit.results import ProblemResult
 
@@ -30,7 +31,9 @@ def solve(inputs: CollisionInputs, context: SolveContext) -> ProblemResult:
     except ModelError as exc:
         raise inputs.spec.error(("model", "scale"), str(exc)) from None
     results = _results(inputs, outcome)
-    findings = _findings(inputs, outcome)
+    references = compare_all(inputs.stated, results, inputs.dt)
+    findings = [*_findings(inputs, outcome),
+                *(("Agrees: " if r.agrees else "Disagrees: ") + r.detail for r in references)]
     steps = [*derivation_steps(inputs), outcome_step(inputs, outcome)]
     figures = draw(inputs, outcome, context.figures_dir, context.problem_id)
     d = outcome.detection
@@ -40,7 +43,9 @@ def solve(inputs: CollisionInputs, context: SolveContext) -> ProblemResult:
     spec = inputs.spec
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          statement=spec.statement, results=results, findings=findings,
-                         steps=steps, figures=figures, summary=summary)
+                         references=references, steps=steps, figures=figures,
+                         summary=summary + (f"; references {sum(r.agrees for r in references)}"
+                                            f"/{len(references)} agree" if references else ""))
 
 
 def _results(inputs: CollisionInputs, outcome: Outcome) -> dict[str, Any]:
