@@ -99,3 +99,29 @@ def test_each_equilibrium_is_confirmed_by_simulation_from_a_nearby_start():
     for k, ok in enumerate(stable):
         distance = np.abs(final[k] - found.roots[k]).max()
         assert (distance < 1e-3) == bool(ok)
+
+
+@pytest.mark.slow
+def test_a_spatial_arm_dh_has_its_equilibria_certified_too():
+    from armkit.model import DHLink, dh_chain
+
+    links = [DHLink("R", a=0, alpha=sp.pi / 2, d=sp.Rational(1, 2), mass=5,
+                    com=(0, -sp.Rational(1, 4), 0), inertia=sp.diag(0.1, 0.05, 0.1)),
+             DHLink("R", a=sp.Rational(4, 5), mass=3, com=(-sp.Rational(2, 5), 0, 0),
+                    inertia=sp.diag(0.02, 0.16, 0.16)),
+             DHLink("R", a=sp.Rational(3, 5), mass=2, com=(-sp.Rational(3, 10), 0, 0),
+                    inertia=sp.diag(0.01, 0.06, 0.06))]
+    arm = dh_chain(links, gravity=(0, 0, -sp.Rational(981, 100)))
+    model = mismatched_robot(arm, [0.9, 0.9, 0.9])
+    eom = derive_dynamics(arm)
+    Kp = np.diag([50.0, 80.0, 40.0])
+    qd = sp.Matrix([sp.Rational(3, 10), sp.Rational(1, 2), -sp.Rational(4, 5)])
+    reg = Regulation(eom, derive_dynamics(model), "pd-constant-gravity", exact_matrix(Kp),
+                     exact_matrix(np.diag([10.0, 12.0, 6.0])), qd)
+    found = certified_roots(list(reg.equations), reg.q, [-3.0] * 3, [3.0] * 3)
+    assert found.complete and len(found.roots) == 1
+    plant, model_plant = (compile_dynamics(r, backend="numpy") for r in (arm, model))
+    q, target = found.roots[0], np.array(qd, dtype=float).reshape(-1)
+    assert np.abs(Kp @ (target - q) - (plant.g(q) - model_plant.g(target))).max() < 1e-10
+    bound = certified_norm_bound(reg.perturbation_jacobian, reg.q, [-np.pi] * 3, [np.pi] * 3)
+    assert 40.0 > bound.upper >= bound.lower > 0  # Kp_min = 40 > alpha: unique, as found

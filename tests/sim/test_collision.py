@@ -61,9 +61,17 @@ def test_residual_is_the_first_order_lag_of_the_external_torque(tip_run):
     result, contact = tip_run
     t, r, tau = result.t, result.residual, result.tau_ext
     inside = (t >= T0) & (t < T1)
-    # tau_ext = J_c^T F (true) where the contact acts, zero elsewhere
-    expected = np.array([contact.jacobian(q).T @ FORCE for q in result.q])
-    np.testing.assert_allclose(tau[inside], expected[inside], atol=1e-12)
+    # tau_ext = J_c^T F where the contact acts, zero elsewhere; J_c by central differences
+    # of the tip position (an independent route to the Jacobian)
+    tip = sp.lambdify([ARM.q], list(ARM.tip[:2, 0]), "numpy")
+    step = 1e-6
+
+    def fd_jacobian(q):
+        return np.array([(np.array(tip(q + step * e)) - np.array(tip(q - step * e))) / (2 * step)
+                         for e in np.eye(2)]).T
+
+    expected = np.array([fd_jacobian(q).T @ FORCE for q in result.q])
+    np.testing.assert_allclose(tau[inside], expected[inside], atol=1e-8)
     assert np.abs(tau[~inside]).max() == 0
     # the exact lag (integrated with the run) and the analytic step response
     assert np.abs(r - result.lag).max() < 1e-8
