@@ -11,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from armkit.kinds.collision_detection.analysis import Outcome  # noqa: E402
 from armkit.kinds.collision_detection.inputs import CollisionInputs  # noqa: E402
@@ -45,14 +46,44 @@ def residuals(inputs: CollisionInputs, outcome: Outcome, path: Path) -> None:
     plt.close(fig)
 
 
-def draw(inputs: CollisionInputs, outcome: Outcome, directory: Path,
-         problem_id: str) -> list[Figure]:
-    """Draw the figures; return their records."""
+def force_estimates(inputs: CollisionInputs, outcome: Outcome, jacobian, path: Path) -> None:
+    """Plot the force estimate (J_c^T)^# r over time against the observable part of the true F."""
+    run = outcome.run
+    c = inputs.contact
+    inside = (run.t >= c.t_start) & (run.t < c.t_end)
+    force = np.array(c.force)
+    estimate = np.array([np.linalg.pinv(jacobian(q).T) @ r
+                         for q, r in zip(run.q[inside], run.residual[inside], strict=True)])
+    observable = np.array([np.linalg.pinv(jacobian(q).T) @ (jacobian(q).T @ force)
+                           for q in run.q[inside]])
+    fig, ax = plt.subplots(figsize=(7, 3.4))
+    for i, name in enumerate("xyz"[:len(force)]):
+        line, = ax.plot(run.t[inside], estimate[:, i], label=f"F̂_{name}")
+        ax.plot(run.t[inside], observable[:, i], ls="--", color=line.get_color(),
+                label=f"F_{name} (observable part)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("force [N]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def draw(inputs: CollisionInputs, outcome: Outcome, directory: Path, problem_id: str,
+         jacobian=None) -> list[Figure]:
+    """Draw the figures (the force estimate when ``jacobian`` is given); return their records."""
     name = f"{problem_id}_residuals.svg"
     residuals(inputs, outcome, directory / name)
-    return [Figure(f"figures/{name}", "Momentum residual against the true external joint "
-                   "torque J_cᵀF and its first-order lag, with the threshold band and the "
-                   "detection time (dotted)")]
+    figures = [Figure(f"figures/{name}", "Momentum residual against the true external joint "
+                      "torque J_cᵀF and its first-order lag, with the threshold band and the "
+                      "detection time (dotted)")]
+    if jacobian is not None:
+        name = f"{problem_id}_force.svg"
+        force_estimates(inputs, outcome, jacobian, directory / name)
+        figures.append(Figure(f"figures/{name}", "Contact-force estimate (J_cᵀ)^# r during "
+                              "the contact against the observable part of the true force"))
+    return figures
 
 
-__all__ = ["draw", "residuals"]
+__all__ = ["draw", "force_estimates", "residuals"]

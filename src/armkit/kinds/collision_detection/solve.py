@@ -13,7 +13,7 @@ import numpy as np
 
 from armkit.errors import ModelError
 from armkit.kinds.base import SolveContext
-from armkit.kinds.collision_detection.analysis import Outcome, run
+from armkit.kinds.collision_detection.analysis import Outcome, contact_jacobian, run
 from armkit.kinds.collision_detection.figures import draw
 from armkit.kinds.collision_detection.inputs import NAME, CollisionInputs
 from armkit.kinds.collision_detection.references import compare_all
@@ -35,7 +35,8 @@ def solve(inputs: CollisionInputs, context: SolveContext) -> ProblemResult:
     findings = [*_findings(inputs, outcome),
                 *(("Agrees: " if r.agrees else "Disagrees: ") + r.detail for r in references)]
     steps = [*derivation_steps(inputs), outcome_step(inputs, outcome)]
-    figures = draw(inputs, outcome, context.figures_dir, context.problem_id)
+    figures = draw(inputs, outcome, context.figures_dir, context.problem_id,
+                   contact_jacobian(inputs))
     d = outcome.detection
     summary = ((f"detected at {d.detected_at:.4g} s" if d.detected_at is not None
                 else "NOT detected") + f", isolated link {d.isolated_link} (contact on link "

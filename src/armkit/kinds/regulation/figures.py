@@ -53,6 +53,28 @@ def level_sets(reg: Regulation, equilibria: list[Equilibrium], runs: Confirmatio
     plt.close(fig)
 
 
+def potential_curve(reg: Regulation, equilibria: list[Equilibrium], path: Path) -> None:
+    """W(q) of one joint over the equilibria's range, with the equilibria marked."""
+    W = numeric_function(reg.potential, [reg.q], what="W(q)")
+    qs = np.array([e.q[0] for e in equilibria])
+    lo, hi = qs.min() - 1.0, qs.max() + 1.0
+    grid = np.linspace(lo, hi, 400)
+    values = np.asarray(W(grid[:, None]), dtype=float).reshape(-1)
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    ax.plot(grid, values, color="tab:blue")
+    for k, eq in enumerate(equilibria, start=1):
+        w = float(np.asarray(W(eq.q[None]), dtype=float).reshape(-1)[0])
+        ax.plot(eq.q[0], w, marker="o", color="tab:red",
+                markerfacecolor="tab:red" if eq.stable else "white")
+        ax.annotate(f"{k}", (eq.q[0], w), textcoords="offset points", xytext=(5, 5))
+    ax.set_xlabel("q1 [rad]")
+    ax.set_ylabel("W(q) = V(q, 0) + const [J]")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def joint_errors(reg: Regulation, runs: Confirmation, path: Path) -> None:
     """Plot the error q_d - q of every run over time."""
     qd = np.array(reg.qd, dtype=float).reshape(-1)
@@ -82,6 +104,11 @@ def draw(reg: Regulation, equilibria: list[Equilibrium], runs: Confirmation,
         level_sets(reg, equilibria, runs, directory / name)
         figures.append(Figure(f"figures/{name}", "Level sets of W(q) (the Lyapunov function "
                               "at rest), the equilibria and the simulated paths"))
+    if len(reg.q) == 1 and equilibria:
+        name = f"{problem_id}_potential.svg"
+        potential_curve(reg, equilibria, directory / name)
+        figures.append(Figure(f"figures/{name}", "W(q), the Lyapunov function at rest, with "
+                              "the equilibria (filled: stable)"))
     name = f"{problem_id}_errors.svg"
     joint_errors(reg, runs, directory / name)
     figures.append(Figure(f"figures/{name}", "Joint errors q_d − q of the simulations from "
