@@ -31,14 +31,14 @@ def jacobian_of(point):
     return lambda q: np.asarray(f(q), dtype=float)
 
 
-def run(*, force=FORCE, point=None, model=None, T=0.35, dt=5e-4):
+def run(*, force=FORCE, point=None, model=None, T=0.35, dt=5e-4, law="computed-torque"):
     plant = compile_dynamics(ARM, backend="numpy")
     observer_model = plant if model is None else compile_dynamics(model, backend="numpy")
     trajectory = JointTrajectory.from_expressions(
         [0.3 + 0.4 * sp.sin(2 * TIME), 0.8 - 0.3 * sp.cos(3 * TIME)])
     contact = Contact(T0, T1, np.asarray(force, float),
                       jacobian_of(ARM.tip if point is None else point))
-    tracking = Tracking(trajectory, "computed-torque", 100 * np.eye(2), 20 * np.eye(2))
+    tracking = Tracking(trajectory, law, 100 * np.eye(2), 20 * np.eye(2))
     return simulate_collision(plant, tracking, contact, Observer(K_O * np.eye(2),
                                                                  observer_model),
                               T=T, dt=dt), contact
@@ -55,6 +55,9 @@ def test_residual_is_zero_without_contact_and_model_error(tip_run):
     assert np.abs(result.residual[before]).max() < 1e-9
     quiet, _ = run(force=np.zeros(2), T=0.2)
     assert np.abs(quiet.residual).max() < 1e-9
+    pd, _ = run(force=np.zeros(2), T=0.2, law="pd-gravity")  # the law does not matter
+    assert np.abs(pd.residual).max() < 1e-9
+    assert np.abs(pd.q - quiet.q).max() > 1e-4  # a different motion
 
 
 def test_residual_is_the_first_order_lag_of_the_external_torque(tip_run):
