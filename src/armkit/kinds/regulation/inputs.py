@@ -152,7 +152,8 @@ def joint_range(table: Table, robot: Robot) -> tuple[np.ndarray | None, np.ndarr
     if "q_min" not in table:
         if any(j != "R" for j in robot.joint_types):
             raise table.error(None, f"[{table.name}] needs q_min and q_max: with a prismatic "
-                              "joint the equilibria are searched in a given range")
+                              "joint (or a generalized coordinate of [[robot.bodies]]) the "
+                              "equilibria are searched in a given range")
         return None, None
     q_min = table.vector("q_min", length=robot.n)
     q_max = table.vector("q_max", length=robot.n)
