@@ -18,6 +18,7 @@ KIND_PACKAGES = {
     "interaction-matrix": "armkit.kinds.interaction_matrix",
     "obstacle-avoidance": "armkit.kinds.obstacle_avoidance",
     "redundancy": "armkit.kinds.redundancy",
+    "identification": "armkit.kinds.identification",
 }
 """``kind`` string -> the package whose ``KIND`` implements it (imported on first use)."""
 

@@ -36,6 +36,7 @@ KINDS = (
     "interaction-matrix",
     "obstacle-avoidance",
     "redundancy",
+    "identification",
 )
 COMMON_KEYS = ("armkit", "kind", "title", "statement", "symbols", "positive", "params",
                "reference")
@@ -50,6 +51,7 @@ KIND_SECTIONS: dict[str, tuple[str, ...]] = {
     "obstacle-avoidance": ("robot", "task", "obstacle", "sensor", "controllers", "simulate",
                            "sweep", "evaluate"),
     "redundancy": ("robot", "tasks", "limits", "evaluate", "simulate"),
+    "identification": ("robot", "excitation", "noise", "validation"),
 }
 """The top-level sections each kind reads besides :data:`COMMON_KEYS` (``docs/spec-format.md``)."""
 TOP_LEVEL_KEYS = set(COMMON_KEYS).union(*KIND_SECTIONS.values())

@@ -1,0 +1,211 @@
+r"""The numbers of an ``identification`` problem: model, excitation, measurements, estimate.
+
+:func:`identify` derives the model and its dynamic coefficients, finds the base
+parameters (:func:`armkit.model.regressor.base_parameters`), builds the excitation (given
+or optimized), simulates the measured torques :math:`\tau = M\ddot q + c + g\,(+\,\text{friction})`
+from the exact model with seeded noise, estimates :math:`\hat\beta = W^+\tau`, predicts a
+validation motion and checks the confidence intervals over ``[noise] runs`` noise draws.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import sympy as sp
+
+from armkit.analysis.identification import (
+    Estimate,
+    FourierSeries,
+    Samples,
+    coverage,
+    least_squares,
+    optimize_fourier,
+    stack,
+)
+from armkit.analysis.identification.estimation import numeric_rank
+from armkit.control.trajectory import JointTrajectory
+from armkit.kinds.identification.inputs import Excitation, IdentificationInputs
+from armkit.model import Robot, derive_dynamics
+from armkit.model import t as TIME
+from armkit.model.coefficients import DynamicCoefficients, dynamic_coefficients
+from armkit.model.equations import EquationsOfMotion
+from armkit.model.regressor import (
+    BaseParameters,
+    ParameterColumns,
+    base_parameters,
+    friction_parameters,
+    from_coefficients,
+    joined,
+)
+from armkit.numeric.arrays import frozen
+from armkit.numeric.evaluate import numeric_dynamics, numeric_function
+
+Kernel = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Model:
+    """The identification model: coefficients, the full and base parametrizations, kernels."""
+
+    eom: EquationsOfMotion
+    coefficients: DynamicCoefficients
+    columns: ParameterColumns
+    base: BaseParameters
+    theta_true: np.ndarray
+    beta_true: np.ndarray
+    full: Kernel
+    reduced: Kernel
+    known: Kernel
+    measured: Kernel
+
+
+@dataclass(frozen=True)
+class Run:
+    """One motion with its torques, exact and measured (noisy), and its stacked regressor."""
+
+    samples: Samples
+    tau_true: np.ndarray
+    tau: np.ndarray
+    W: np.ndarray
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Everything :func:`identify` computed."""
+
+    model: Model
+    fourier: FourierSeries | None
+    excitation: Run
+    validation: Run
+    predicted: np.ndarray
+    full_rank: int
+    estimate: Estimate
+    covered: np.ndarray | None
+    violations: tuple[str, ...]
+
+
+def friction_of(eom: EquationsOfMotion) -> sp.MatrixBase | None:
+    """Return the model's joint friction torque (the drive train's ``friction``), or ``None``."""
+    friction = getattr(eom, "friction", None)
+    return None if friction is None else sp.Matrix(friction)
+
+
+def _values(expressions, robot: Robot) -> np.ndarray:
+    values = dict(robot.params)
+    return np.array([float(sp.sympify(e).subs(values)) for e in expressions], dtype=float)
+
+
+def build_model(robot: Robot) -> Model:
+    """Derive the model, its coefficients and base parameters, and compile the kernels."""
+    eom = derive_dynamics(robot)
+    coefficients = dynamic_coefficients(eom)
+    columns = from_coefficients(coefficients)
+    friction = friction_of(eom)
+    if friction is not None and any(e != 0 for e in friction):
+        columns = joined(columns, friction_parameters(friction, robot))
+    base = base_parameters(columns, robot)
+    args = [robot.q, robot.dq, robot.ddq]
+    zero = {a: 0 for a in coefficients.symbols}
+    u = sp.Matrix(coefficients.M) * sp.Matrix(robot.ddq) + sp.Matrix(coefficients.c) \
+        + sp.Matrix(coefficients.g)
+    full = numeric_function(columns.regressor, args, params=robot.params, what="Y")
+    reduced = numeric_function(base.regressor, args, params=robot.params, what="Y_B")
+    known = numeric_function(u.xreplace(zero), args, params=robot.params, what="u_0")
+    dynamics = numeric_dynamics(eom)
+    rub = (numeric_function(friction, [robot.dq], params=robot.params, what="friction")
+           if friction is not None else None)
+
+    def measured(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        tau = dynamics.u(q, dq, ddq)
+        return tau + rub(dq)[..., 0] if rub is not None else tau
+
+    return Model(eom, coefficients, columns, base, frozen(_values(columns.definitions, robot)),
+                 frozen(_values(base.definitions, robot)), full, reduced,
+                 lambda q, dq, ddq: known(q, dq, ddq)[..., 0], measured)
+
+
+def _times(T: float, dt: float) -> np.ndarray:
+    return np.arange(int(np.floor(T / dt + 1e-9)) + 1) * dt
+
+
+def _sampled(trajectory: JointTrajectory, t: np.ndarray) -> Samples:
+    q, dq, ddq = trajectory.sample(t)
+    return Samples(frozen(t), frozen(q), frozen(dq), frozen(ddq))
+
+
+def condition_of(model: Model) -> Callable[[Samples], float]:
+    """``cond(W_B)`` along a sampled motion."""
+    def condition(samples: Samples) -> float:
+        return float(np.linalg.cond(stack(model.reduced, samples.q, samples.dq, samples.ddq)))
+    return condition
+
+
+def excitation_samples(model: Model, excitation: Excitation
+                       ) -> tuple[Samples, FourierSeries | None]:
+    """Sample the given motion, or optimize the Fourier series and sample it."""
+    t = _times(excitation.T, excitation.dt)
+    if excitation.trajectory is not None:
+        return _sampled(excitation.trajectory, t), None
+    settings = excitation.fourier
+    if settings is None:  # read() guarantees one of the two
+        raise ValueError("no excitation")
+    series, _ = optimize_fourier(
+        condition_of(model), settings.offset, excitation.limits, harmonics=settings.harmonics,
+        base_frequency=settings.base_frequency, samples=settings.samples,
+        starts=settings.starts, iterations=settings.iterations,
+        rng=np.random.default_rng(settings.seed))
+    period = np.arange(settings.samples * 4) / (settings.samples * 4 * settings.base_frequency)
+    series = series.within(excitation.limits, np.concatenate([period, t]))
+    return series.sample(t), series
+
+
+def default_validation(excitation: Excitation, n: int) -> JointTrajectory:
+    r"""Return a motion unlike the excitation: :math:`q_i = \bar q_i + A_i \sin(2\pi f_i t + i)`.
+
+    :math:`f_i = 0.23 + 0.11 i` Hz, :math:`A_i` 40 % of the half range, capped by
+    ``dq_max`` (documented in ``docs/identification.md``).
+    """
+    limits = excitation.limits
+    rows = []
+    for i in range(n):
+        mid = 0.5 * (limits.q_min[i] + limits.q_max[i])
+        f = 0.23 + 0.11 * i
+        amplitude = min(0.4 * 0.5 * (limits.q_max[i] - limits.q_min[i]),
+                        0.8 * limits.dq_max[i] / (2 * np.pi * f))
+        rows.append(sp.Float(mid) + sp.Float(amplitude) * sp.sin(2 * sp.pi * sp.Float(f) * TIME
+                                                                 + i))
+    return JointTrajectory.from_expressions(rows, TIME)
+
+
+def _run(model: Model, samples: Samples, sigma: np.ndarray, rng: np.random.Generator) -> Run:
+    tau_true = model.measured(samples.q, samples.dq, samples.ddq)
+    tau = tau_true + rng.standard_normal(tau_true.shape) * sigma
+    W = stack(model.reduced, samples.q, samples.dq, samples.ddq)
+    return Run(samples, frozen(tau_true), frozen(tau), frozen(W))
+
+
+def identify(inputs: IdentificationInputs) -> Identification:
+    """Run the whole identification of ``inputs`` (see the module)."""
+    robot, noise = inputs.robot, inputs.noise
+    model = build_model(robot)
+    samples, series = excitation_samples(model, inputs.excitation)
+    rng = np.random.default_rng(noise.seed)
+    run = _run(model, samples, noise.torque_std, rng)
+    known = model.known(samples.q, samples.dq, samples.ddq)
+    estimate = least_squares(run.W, run.tau - known, noise.torque_std, noise.level)
+    full_rank = numeric_rank(stack(model.full, samples.q, samples.dq, samples.ddq))
+    validation = inputs.validation
+    trajectory = validation.trajectory or default_validation(inputs.excitation, robot.n)
+    v = _run(model, _sampled(trajectory, _times(validation.T, validation.dt)),
+             noise.torque_std, rng)
+    vs = v.samples
+    predicted = (v.W @ estimate.values).reshape(vs.q.shape) + model.known(vs.q, vs.dq, vs.ddq)
+    covered = None
+    if noise.runs and np.any(noise.torque_std > 0) and estimate.rank == model.base.rank:
+        covered = coverage(run.W, model.beta_true, noise.torque_std, noise.runs,
+                           np.random.default_rng(noise.seed + 1), noise.level)
+    violations = tuple(inputs.excitation.limits.violations(samples))
+    return Identification(model, series, run, v, frozen(predicted), full_rank, estimate, covered,
+                          violations)
