@@ -409,6 +409,8 @@ KEY_CONSTANTS = {
                                                "REFERENCE_KEYS"),
     "armkit.kinds.redundancy.inputs": ("TASK_KEYS", "LIMIT_KEYS", "EVALUATE_KEYS",
                                        "SIMULATE_KEYS", "REFERENCE_KEYS", "METHODS"),
+    "armkit.kinds.identification.inputs": ("EXCITATION_KEYS", "FOURIER_KEYS", "NOISE_KEYS",
+                                           "VALIDATION_KEYS", "REFERENCE_KEYS"),
 }
 
 
