@@ -297,7 +297,7 @@ def _exact_relations(C: sp.Matrix) -> tuple[list[int], sp.Matrix]:
     return list(pivots), R[: len(pivots), :]
 
 
-def _numeric_relations(C: sp.Matrix, rtol: float = 1e-10) -> tuple[list[int], sp.Matrix]:
+def numeric_relations(C: sp.Matrix, rtol: float = 1e-10) -> tuple[list[int], sp.Matrix]:
     """Return the same from floating-point data (greedy rank test, then least squares)."""
     import numpy as np
 
@@ -340,7 +340,7 @@ def base_parameters(columns: ParameterColumns, robot: Robot) -> BaseParameters:
         pivots, R = _exact_relations(C)
     except sp.PolynomialError:
         method = "numeric"
-        pivots, R = _numeric_relations(_sampled_columns(columns, robot))
+        pivots, R = numeric_relations(_sampled_columns(columns, robot))
     p = columns.count
     dependent = [j for j in range(p) if j not in pivots]
     K = sp.Matrix(len(pivots), len(dependent), lambda k, d: R[k, dependent[d]])

@@ -13,9 +13,15 @@ from armkit.kinds.identification import compute
 
 def test_noiseless_measurements_give_the_true_coefficients(noiseless):
     _, result = noiseless
-    base = result.model.base
+    base, identified = result.model.base, result.model.identified
     assert [str(s) for s in base.symbols] == ["a1", "a2", "a3", "a4", "a5"]
-    assert result.full_rank == base.rank == result.estimate.rank == 5
+    assert result.full_rank == base.rank == 5  # independent columns, symbolic and numeric
+    assert [str(s) for s in identified.symbols] == ["a1", "a2", "a3", "a4"]
+    (dropped, relation), = identified.relations()  # a5 = g0 a2 / l1: l1, g0 are known
+    assert str(dropped) == "a5" and sp.simplify(relation - sp.Symbol("a2", real=True)
+                                                * sp.Symbol("g0", positive=True)
+                                                / sp.Symbol("l1", real=True)) == 0
+    assert result.estimate.rank == identified.rank == 4
     truth = result.model.beta_true
     np.testing.assert_allclose(result.estimate.values, truth, rtol=1e-8, atol=1e-10)
     np.testing.assert_allclose(result.predicted, result.validation.tau_true,
@@ -29,8 +35,9 @@ def test_true_coefficients_are_the_definitions_at_the_parameter_values(noiseless
     expected = [p["I1"] + p["I2"] + p["m1"] * p["d1"] ** 2 + p["m2"] * (l1**2 + p["d2"] ** 2),
                 p["m2"] * l1 * p["d2"], p["I2"] + p["m2"] * p["d2"] ** 2,
                 p["g0"] * (p["m1"] * p["d1"] + p["m2"] * l1), p["g0"] * p["m2"] * p["d2"]]
-    np.testing.assert_allclose(result.model.beta_true, expected, rtol=1e-12)
-    assert l2 == 0.4
+    np.testing.assert_allclose(result.model.theta_true, expected, rtol=1e-12)
+    np.testing.assert_allclose(result.model.beta_true, expected[:4], rtol=1e-12)
+    assert l2 == 0.4  # the second link's length is a number: known, in no coefficient
 
 
 def test_intervals_hold_in_95_percent_of_200_seeded_noisy_runs(noiseless):
@@ -66,7 +73,9 @@ def test_friction_joins_the_regressor_as_extra_columns(noiseless, monkeypatch):
     result = compute.identify(inputs)
     names = [str(s) for s in result.model.base.symbols]
     assert names == ["a1", "a2", "a3", "a4", "a5", "Fv1", "Fs1", "Fv2"]
-    np.testing.assert_allclose(result.model.beta_true[5:], [0.3, 0.2, 0.5])
+    identified = [str(s) for s in result.model.identified.symbols]
+    assert identified == ["a1", "a2", "a3", "a4", "Fv1", "Fs1", "Fv2"]
+    np.testing.assert_allclose(result.model.beta_true[4:], [0.3, 0.2, 0.5])
     np.testing.assert_allclose(result.estimate.values, result.model.beta_true, rtol=1e-8,
                                atol=1e-10)
 
@@ -76,5 +85,5 @@ def test_a_poor_excitation_is_reported_rank_deficient(noiseless):
     still = replace(inputs.excitation, trajectory=type(inputs.excitation.trajectory)
                     .from_expressions([sp.Float(0.3), sp.Float(0.2)]))
     result = compute.identify(replace(inputs, excitation=still))
-    assert result.estimate.rank < result.model.base.rank
+    assert result.estimate.rank < result.model.identified.rank
     assert result.full_rank < result.model.base.rank

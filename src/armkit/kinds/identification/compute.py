@@ -31,6 +31,7 @@ from armkit.model import Robot, derive_dynamics
 from armkit.model import t as TIME
 from armkit.model.coefficients import DynamicCoefficients, dynamic_coefficients
 from armkit.model.equations import EquationsOfMotion
+from armkit.model.identifiable import Identifiable, identifiable_parameters
 from armkit.model.regressor import (
     BaseParameters,
     ParameterColumns,
@@ -47,12 +48,18 @@ Kernel = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 @dataclass(frozen=True)
 class Model:
-    """The identification model: coefficients, the full and base parametrizations, kernels."""
+    """The identification model: coefficients, the full and base parametrizations, kernels.
+
+    ``base`` regroups dependent regressor columns; ``identified`` also drops the base
+    parameters that are kinematic multiples of others (the set that is estimated, with
+    ``beta_true`` and the kernel ``reduced``).
+    """
 
     eom: EquationsOfMotion
     coefficients: DynamicCoefficients
     columns: ParameterColumns
     base: BaseParameters
+    identified: Identifiable
     theta_true: np.ndarray
     beta_true: np.ndarray
     full: Kernel
@@ -106,12 +113,13 @@ def build_model(robot: Robot) -> Model:
     if friction is not None and any(e != 0 for e in friction):
         columns = joined(columns, friction_parameters(friction, robot))
     base = base_parameters(columns, robot)
+    identified = identifiable_parameters(base, robot)
     args = [robot.q, robot.dq, robot.ddq]
     zero = {a: 0 for a in coefficients.symbols}
     u = sp.Matrix(coefficients.M) * sp.Matrix(robot.ddq) + sp.Matrix(coefficients.c) \
         + sp.Matrix(coefficients.g)
     full = numeric_function(columns.regressor, args, params=robot.params, what="Y")
-    reduced = numeric_function(base.regressor, args, params=robot.params, what="Y_B")
+    reduced = numeric_function(identified.regressor, args, params=robot.params, what="Y_B")
     known = numeric_function(u.xreplace(zero), args, params=robot.params, what="u_0")
     dynamics = numeric_dynamics(eom)
     rub = (numeric_function(friction, [robot.dq], params=robot.params, what="friction")
@@ -121,8 +129,9 @@ def build_model(robot: Robot) -> Model:
         tau = dynamics.u(q, dq, ddq)
         return tau + rub(dq)[..., 0] if rub is not None else tau
 
-    return Model(eom, coefficients, columns, base, frozen(_values(columns.definitions, robot)),
-                 frozen(_values(base.definitions, robot)), full, reduced,
+    return Model(eom, coefficients, columns, base, identified,
+                 frozen(_values(columns.definitions, robot)),
+                 frozen(_values(identified.definitions, robot)), full, reduced,
                  lambda q, dq, ddq: known(q, dq, ddq)[..., 0], measured)
 
 
@@ -203,7 +212,7 @@ def identify(inputs: IdentificationInputs) -> Identification:
     vs = v.samples
     predicted = (v.W @ estimate.values).reshape(vs.q.shape) + model.known(vs.q, vs.dq, vs.ddq)
     covered = None
-    if noise.runs and np.any(noise.torque_std > 0) and estimate.rank == model.base.rank:
+    if noise.runs and np.any(noise.torque_std > 0) and estimate.rank == model.identified.rank:
         covered = coverage(run.W, model.beta_true, noise.torque_std, noise.runs,
                            np.random.default_rng(noise.seed + 1), noise.level)
     violations = tuple(inputs.excitation.limits.violations(samples))

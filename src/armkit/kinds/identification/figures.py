@@ -36,7 +36,7 @@ def estimate_figure(result: Identification, context: SolveContext) -> Figure:
     """Plot the true and estimated base parameters (CI as error bars), and the error in σ."""
     plt = _pyplot()
     estimate, truth = result.estimate, result.model.beta_true
-    names = [str(s) for s in result.model.base.symbols]
+    names = [str(s) for s in result.model.identified.symbols]
     x = np.arange(len(names))
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(max(6.0, 0.7 * len(names) + 2), 6.2),
                                       sharex=True)
@@ -60,7 +60,7 @@ def estimate_figure(result: Identification, context: SolveContext) -> Figure:
     else:
         bottom.set_ylabel("β̂ − β [SI units]")
     bottom.set_xticks(x, names)
-    bottom.set_xlabel("base parameter")
+    bottom.set_xlabel("identified base parameter")
     bottom.grid(True, axis="y", alpha=0.3)
     path = _save(plt, fig, context, f"{context.problem_id}_estimate.svg")
     return Figure(path, "True and estimated base parameters (symmetric-log scale) with their "

@@ -48,7 +48,8 @@ def solve(inputs: IdentificationInputs, context: SolveContext) -> ProblemResult:
     except (MissingValueError, ModelError) as exc:
         raise spec.error(("params",), str(exc)) from None
     results = record(inputs, result)
-    references = compare_references(inputs, results["coefficients"], result.model.base.rank)
+    references = compare_references(inputs, results["coefficients"],
+                                    result.model.identified.rank)
     findings = (*model_findings(result), *estimate_findings(inputs, result),
                 *(("Agrees: " if r.agrees else "Disagrees: ") + r.detail for r in references))
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
@@ -70,8 +71,8 @@ def _by_name(names, values) -> dict[str, Any]:
 def record(inputs: IdentificationInputs, result: Identification) -> dict[str, Any]:
     """Return the results table (``docs/identification.md`` lists every name)."""
     model, estimate = result.model, result.estimate
-    base, columns = model.base, model.columns
-    names = base.symbols
+    base, columns, identified = model.base, model.columns, model.identified
+    names = identified.symbols
     truth = model.beta_true
     error = np.abs(estimate.values - truth)
     relative = np.where(truth != 0, error / np.where(truth != 0, np.abs(truth), 1.0), error)
@@ -79,9 +80,13 @@ def record(inputs: IdentificationInputs, result: Identification) -> dict[str, An
     results: dict[str, Any] = dict(
         coefficients=_by_name(columns.symbols, columns.definitions),
         coefficient_values=_by_name(columns.symbols, model.theta_true.tolist()),
-        base_parameters=_by_name(names, base.combinations),
-        base_definitions=_by_name(names, base.definitions),
-        base_method=base.method, rank=base.rank, parameter_count=columns.count,
+        base_parameters=_by_name(base.symbols, base.combinations),
+        base_definitions=_by_name(base.symbols, base.definitions),
+        base_method=base.method, column_rank=base.rank,
+        known_parameters=[str(s) for s in identified.known],
+        kinematic_relations={str(b): e for b, e in identified.relations()},
+        kinematic_method=identified.method, identified=[str(s) for s in names],
+        rank=identified.rank, parameter_count=columns.count,
         regressor_rank=estimate.rank, full_regressor_rank=result.full_rank,
         regressor_condition=estimate.condition,
         coefficients_true=_by_name(names, truth.tolist()),
@@ -113,19 +118,27 @@ def record(inputs: IdentificationInputs, result: Identification) -> dict[str, An
 
 def model_findings(result: Identification) -> tuple[str, ...]:
     """State the base parameters and their numeric confirmation."""
-    base = result.model.base
+    base, identified = result.model.base, result.model.identified
     p, r = base.columns.count, base.rank
-    text = (f"{p} dynamic coefficients, {r} identifiable (base) combinations found "
-            f"{base.method}ally" if base.method == "symbolic" else
-            f"{p} dynamic coefficients, {r} identifiable (base) combinations found numerically")
+    how = "symbolically" if base.method == "symbolic" else "numerically"
     agree = result.full_rank == r
-    check = (f"the stacked regressor of all {p} columns along the excitation has numeric "
-             f"rank {result.full_rank} (QR with column pivoting): "
-             f"{'agrees' if agree else 'DISAGREES'}")
-    findings = [f"{text}; {check}."]
-    if result.estimate.rank < r:
-        findings.append(f"The excitation does not excite every base parameter: W_B has rank "
-                        f"{result.estimate.rank} < {r}; the estimate is not unique.")
+    findings = [f"{p} dynamic coefficients; their regressor columns span {r} independent "
+                f"functions of the motion (found {how}); the stacked regressor of all {p} "
+                f"columns along the excitation has numeric rank {result.full_rank} (QR with "
+                f"column pivoting): {'agrees' if agree else 'DISAGREES'}."]
+    if identified.dropped:
+        relations = "; ".join(f"{b} = {e}" for b, e in identified.relations())
+        findings.append(f"With the kinematic parameters known "
+                        f"({', '.join(map(str, identified.known)) or 'none'}), "
+                        f"{len(identified.dropped)} of these are multiples of others "
+                        f"({relations}): {identified.rank} parameters are identifiable.")
+    else:
+        findings.append(f"All {r} base parameters are identifiable with the kinematic "
+                        f"parameters known ({', '.join(map(str, identified.known)) or 'none'}).")
+    if result.estimate.rank < identified.rank:
+        findings.append(f"The excitation does not excite every base parameter: W has rank "
+                        f"{result.estimate.rank} < {identified.rank}; the estimate is not "
+                        "unique.")
     findings.append(f"Condition number of the stacked base regressor W: "
                     f"{result.estimate.condition:.4g}.")
     if result.violations:
@@ -164,7 +177,7 @@ def summary(result: Identification, references: tuple[Reference, ...]) -> str:
     """``"5 base parameters, cond 2.68, error 0.3 %, references 6/6 agree"``."""
     estimate, truth = result.estimate, result.model.beta_true
     rel = float(np.linalg.norm(estimate.values - truth) / max(np.linalg.norm(truth), 1e-300))
-    text = (f"{result.model.base.rank} base parameters, cond {estimate.condition:.3g}, "
+    text = (f"{result.model.identified.rank} base parameters, cond {estimate.condition:.3g}, "
             f"error {100 * rel:.2g} %")
     if references:
         text += f", references {sum(r.agrees for r in references)}/{len(references)} agree"

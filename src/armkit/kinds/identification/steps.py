@@ -43,16 +43,33 @@ def base_step(result: Identification) -> Step:
     if not base.dependent:
         return Step("Base parameters", f"The {p} columns of Y are linearly independent "
                     f"functions of (q, q̇, q̈) ({base.method} check: Y(x) a ≡ 0 only for "
-                    "a = 0), so every coefficient is identifiable: β = a.",
+                    "a = 0), so no coefficient regroups: β = a.",
                     (rf"\operatorname{{rank}} Y = {r}",))
     relations = [f"y_{{{d + 1}}} = {latex(combo)}" for d, combo in base.relations()]
     combos = [f"{latex(b)} = {latex(c)} = {latex(d)}" for b, c, d in
               zip(base.symbols, base.combinations, base.definitions, strict=True)]
     return Step("Base parameters", f"Written in s_i, c_i (with s_i² = 1 − c_i²), q̇ and q̈ "
                 f"the columns y_j of Y satisfy {p - r} exact linear relations "
-                f"({base.method}); the identifiable combinations are β = a_B + K a_D, "
+                f"({base.method}); the base parameters are β = a_B + K a_D, "
                 f"with u = Y_B β and Y_B the {r} independent columns:",
                 (*relations, *combos, rf"\operatorname{{rank}} Y = {r} < {p}"))
+
+
+def known_kinematics_step(result: Identification) -> Step:
+    """Return the base parameters that are kinematic multiples of others."""
+    found = result.model.identified
+    known = ", ".join(f"${latex(s)}$" for s in found.known) or "none"
+    if not found.dropped:
+        return Step("Identifiable parameters", f"With the kinematic parameters known "
+                    f"({known}) the base parameters are independent functions of the "
+                    f"dynamic parameters: all {found.rank} are identified.")
+    relations = tuple(f"{latex(b)} = {latex(e)}" for b, e in found.relations())
+    return Step("Identifiable parameters",
+                f"With the kinematic parameters known ({known}), some base parameters are "
+                f"fixed multiples of others as functions of the dynamic parameters "
+                f"({found.method}): u = Y_B β = (Y_K + Y_D Gᵀ) β_K, and the "
+                f"{found.rank} parameters β_K = "
+                f"({', '.join(str(s) for s in found.symbols)}) are estimated.", relations)
 
 
 def excitation_step(inputs: IdentificationInputs, result: Identification) -> Step:
@@ -89,11 +106,12 @@ def estimate_step(inputs: IdentificationInputs, result: Identification) -> Step:
                 f"{n_samples} samples of the torques τ = M q̈ + c + g, simulated with the "
                 f"true parameters, plus Gaussian noise of σ = {np.round(sigma, 6).tolist()} "
                 "N m (seeded), stacked:",
-                (r"W = \begin{pmatrix} Y_B(q(t_1), \dot q(t_1), \ddot q(t_1)) \\ \vdots \\ "
-                 r"Y_B(q(t_N), \dot q(t_N), \ddot q(t_N)) \end{pmatrix},\quad "
+                (r"W = \begin{pmatrix} Y_K(q(t_1), \dot q(t_1), \ddot q(t_1)) \\ \vdots \\ "
+                 r"Y_K(q(t_N), \dot q(t_N), \ddot q(t_N)) \end{pmatrix},\quad "
                  r"W\beta = \tau + \varepsilon",
                  r"\hat\beta = W^{+}\tau = (W^T W)^{-1} W^T \tau,\qquad "
                  r"\operatorname{Cov}\hat\beta = \sigma^2 (W^T W)^{-1}",
+                 rf"\beta = {_vector(result.model.identified.symbols)}",
                  rf"\hat\beta_k \pm z_{{{(1 + inputs.noise.level) / 2:g}}}\,"
                  rf"\sigma_{{\hat\beta_k}},\quad z = {_z(inputs.noise.level):.4f}",
                  rf"\hat\beta = {_numbers(result.estimate.values)},\quad "
@@ -123,5 +141,6 @@ def _numbers(values: np.ndarray) -> str:
 def identification_steps(inputs: IdentificationInputs, result: Identification
                          ) -> tuple[Step, ...]:
     """Return every step, in the order of a hand solution."""
-    return (regressor_step(result), base_step(result), excitation_step(inputs, result),
+    return (regressor_step(result), base_step(result), known_kinematics_step(result),
+            excitation_step(inputs, result),
             estimate_step(inputs, result), validation_step(result))
