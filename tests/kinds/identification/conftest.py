@@ -51,7 +51,7 @@ runs = 0
 qd = ["0.5*sin(2*t)", "0.7*cos(1.7*t)"]
 T = 3.0
 [reference]
-rank = 5
+rank = 4
 [reference.coefficients]
 a2 = "m2*l1*d2"
 a5 = "g0*m2*d2"
