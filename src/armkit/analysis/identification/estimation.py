@@ -46,9 +46,9 @@ def _weights(sigma_rows: np.ndarray) -> np.ndarray:
 
 def z_quantile(level: float) -> float:
     r"""Two-sided standard-normal quantile :math:`z_{(1+\ell)/2}` (1.959964 for 0.95)."""
-    from scipy.stats import norm
+    from statistics import NormalDist
 
-    return float(norm.ppf(0.5 * (1.0 + level)))
+    return float(NormalDist().inv_cdf(0.5 * (1.0 + level)))
 
 
 @dataclass(frozen=True)

@@ -88,23 +88,30 @@ def excitation_figure(result: Identification, context: SolveContext) -> Figure:
 
 
 def validation_figure(result: Identification, context: SolveContext) -> Figure:
-    """Plot the predicted against the measured validation torques, one panel per joint."""
+    """Plot the predicted against the measured validation torques, and the prediction error."""
     plt = _pyplot()
     v = result.validation
     n = v.tau.shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.0 * n + 1), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(n, 2, figsize=(11, 2.0 * n + 1), sharex=True, squeeze=False,
+                             gridspec_kw={"width_ratios": [2, 1]})
     t = v.samples.t
-    for i, ax in enumerate(axes[:, 0]):
+    for i in range(n):
+        ax, err = axes[i, 0], axes[i, 1]
         ax.plot(t, v.tau[:, i], color="tab:gray", lw=0.6, label="measured")
         ax.plot(t, result.predicted[:, i], color="tab:blue", lw=1.2, label="predicted with β̂")
         ax.plot(t, v.tau_true[:, i], "k--", lw=0.8, label="exact")
         ax.set_ylabel(f"u{i + 1} [N m or N]")
-        ax.grid(True, alpha=0.3)
+        err.plot(t, result.predicted[:, i] - v.tau_true[:, i], color="tab:red", lw=1.0)
+        err.set_ylabel(f"û{i + 1} − u{i + 1} [N m or N]")
+        for a in (ax, err):
+            a.grid(True, alpha=0.3)
     axes[0, 0].legend(fontsize=8, ncol=3)
-    axes[-1, 0].set_xlabel("t [s]")
+    axes[0, 1].set_title("prediction error (against the exact torque)", fontsize=9)
+    for a in axes[-1]:
+        a.set_xlabel("t [s]")
     path = _save(plt, fig, context, f"{context.problem_id}_validation.svg")
     return Figure(path, "Validation motion: the torques predicted with the estimate against "
-                  "the measured (noisy) and exact ones.")
+                  "the measured (noisy) and exact ones; right, the prediction error.")
 
 
 def identification_figures(result: Identification, context: SolveContext) -> list[Figure]:

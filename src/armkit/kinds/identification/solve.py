@@ -130,8 +130,10 @@ def model_findings(result: Identification) -> tuple[str, ...]:
         relations = "; ".join(f"{b} = {e}" for b, e in identified.relations())
         findings.append(f"With the kinematic parameters known "
                         f"({', '.join(map(str, identified.known)) or 'none'}), "
-                        f"{len(identified.dropped)} of these are multiples of others "
-                        f"({relations}): {identified.rank} parameters are identifiable.")
+                        f"{len(identified.dropped)} of them "
+                        f"{'is a multiple' if len(identified.dropped) == 1 else 'are multiples'}"
+                        f" of others ({relations}): {identified.rank} parameters are "
+                        "identifiable.")
     else:
         findings.append(f"All {r} base parameters are identifiable with the kinematic "
                         f"parameters known ({', '.join(map(str, identified.known)) or 'none'}).")
