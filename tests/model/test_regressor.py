@@ -112,3 +112,22 @@ def test_non_linear_terms_are_refused():
     part = linear_columns(sp.Matrix([fv * dq1]), [fv])
     with pytest.raises(ValueError, match="share"):
         joined(part, part)
+
+
+def test_prismatic_joints_and_known_gravity():
+    """Planar RP: q2 enters polynomially; with g0 known, g0 m2 is a multiple of m2."""
+    from armkit.model.identifiable import identifiable_parameters
+
+    d1, d2, m1, m2, I1, I2, g0 = sp.symbols("d1 d2 m1 m2 I1 I2 g0", positive=True)
+    arm = planar_chain([PlanarLink("R", 0, d1, m1, I1), PlanarLink("P", 0, d2, m2, I2)],
+                       gravity=(0, -g0))
+    coefficients = dynamic_coefficients(derive_dynamics(arm))
+    base = base_parameters(from_coefficients(coefficients), arm)
+    assert base.method == "symbolic" and base.rank == len(coefficients.symbols)
+    found = identifiable_parameters(base, arm)
+    assert found.known == (g0,)
+    (dropped, relation), = found.relations()
+    a_m2 = next(a for a, d in zip(coefficients.symbols, coefficients.definitions, strict=True)
+                if d == m2)
+    assert base.definitions[base.symbols.index(dropped)] == g0 * m2
+    assert sp.simplify(relation - g0 * a_m2) == 0
