@@ -126,7 +126,9 @@ def build_model(robot: Robot) -> Model:
            if friction is not None else None)
 
     def measured(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        tau = dynamics.u(q, dq, ddq)
+        # M ddq + c + g from the exact model (not from the regressor), friction added here
+        tau = np.einsum("...ij,...j->...i", dynamics.M(q), ddq) + dynamics.c(q, dq) \
+            + dynamics.g(q)
         return tau + rub(dq)[..., 0] if rub is not None else tau
 
     return Model(eom, coefficients, columns, base, identified,
