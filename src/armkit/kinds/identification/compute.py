@@ -26,10 +26,11 @@ from armkit.analysis.identification import (
 )
 from armkit.analysis.identification.estimation import numeric_rank
 from armkit.control.trajectory import JointTrajectory
+from armkit.kinds.identification.cache import model_and_coefficients
 from armkit.kinds.identification.inputs import Excitation, IdentificationInputs
-from armkit.model import Robot, derive_dynamics
+from armkit.model import Robot
 from armkit.model import t as TIME
-from armkit.model.coefficients import DynamicCoefficients, dynamic_coefficients
+from armkit.model.coefficients import DynamicCoefficients
 from armkit.model.equations import EquationsOfMotion
 from armkit.model.identifiable import Identifiable, identifiable_parameters
 from armkit.model.regressor import (
@@ -106,8 +107,7 @@ def _values(expressions, robot: Robot) -> np.ndarray:
 
 def build_model(robot: Robot) -> Model:
     """Derive the model, its coefficients and base parameters, and compile the kernels."""
-    eom = derive_dynamics(robot)
-    coefficients = dynamic_coefficients(eom)
+    eom, coefficients = model_and_coefficients(robot)
     columns = from_coefficients(coefficients)
     friction = friction_of(eom)
     if friction is not None and any(e != 0 for e in friction):
