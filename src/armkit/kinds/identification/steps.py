@@ -63,13 +63,14 @@ def known_kinematics_step(result: Identification) -> Step:
         return Step("Identifiable parameters", f"With the kinematic parameters known "
                     f"({known}) the base parameters are independent functions of the "
                     f"dynamic parameters: all {found.rank} are identified.")
-    relations = tuple(f"{latex(b)} = {latex(e)}" for b, e in found.relations())
+    relations = [f"{latex(b)} = {latex(e)}" for b, e in found.relations()]
     return Step("Identifiable parameters",
                 f"With the kinematic parameters known ({known}), some base parameters are "
                 f"fixed multiples of others as functions of the dynamic parameters "
-                f"({found.method}): u = Y_B β = (Y_K + Y_D Gᵀ) β_K, and the "
-                f"{found.rank} parameters β_K = "
-                f"({', '.join(str(s) for s in found.symbols)}) are estimated.", relations)
+                f"({found.method}); the {found.rank} parameters β_K = "
+                f"({', '.join(str(s) for s in found.symbols)}) are estimated:",
+                (*relations, r"u = Y_B\beta = (Y_{B,K} + Y_{B,D}\,G^T)\,\beta_K "
+                 r"= Y_K(q, \dot q, \ddot q)\,\beta_K"))
 
 
 def excitation_step(inputs: IdentificationInputs, result: Identification) -> Step:
