@@ -42,7 +42,7 @@ from armkit.model.regressor import (
     joined,
 )
 from armkit.numeric.arrays import frozen
-from armkit.numeric.evaluate import numeric_dynamics, numeric_function
+from armkit.numeric.evaluate import numeric_function
 
 Kernel = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
@@ -105,6 +105,12 @@ def _values(expressions, robot: Robot) -> np.ndarray:
     return np.array([float(sp.sympify(e).subs(values)) for e in expressions], dtype=float)
 
 
+def _kernel(matrix: sp.MatrixBase, args, robot: Robot, what: str) -> Kernel:
+    """Compile ``matrix`` with the parameter values put in by ``xreplace`` (fast on big models)."""
+    values = {s: sp.Float(v) for s, v in robot.params.items()}
+    return numeric_function(sp.Matrix(matrix).xreplace(values), args, what=what)
+
+
 def build_model(robot: Robot) -> Model:
     """Derive the model, its coefficients and base parameters, and compile the kernels."""
     eom, coefficients = model_and_coefficients(robot)
@@ -118,23 +124,20 @@ def build_model(robot: Robot) -> Model:
     zero = {a: 0 for a in coefficients.symbols}
     u = sp.Matrix(coefficients.M) * sp.Matrix(robot.ddq) + sp.Matrix(coefficients.c) \
         + sp.Matrix(coefficients.g)
-    full = numeric_function(columns.regressor, args, params=robot.params, what="Y")
-    reduced = numeric_function(identified.regressor, args, params=robot.params, what="Y_B")
-    known = numeric_function(u.xreplace(zero), args, params=robot.params, what="u_0")
-    dynamics = numeric_dynamics(eom)
-    rub = (numeric_function(friction, [robot.dq], params=robot.params, what="friction")
-           if friction is not None else None)
-
-    def measured(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        # M ddq + c + g from the exact model (not from the regressor), friction added here
-        tau = np.einsum("...ij,...j->...i", dynamics.M(q), ddq) + dynamics.c(q, dq) \
-            + dynamics.g(q)
-        return tau + rub(dq)[..., 0] if rub is not None else tau
+    full = _kernel(columns.regressor, args, robot, "Y")
+    reduced = _kernel(identified.regressor, args, robot, "Y_K")
+    known = _kernel(u.xreplace(zero), args, robot, "u_0")
+    # the measurements: M ddq + c + g of the derived model (not the regressor), + friction
+    exact = sp.Matrix(eom.M) * sp.Matrix(robot.ddq) + sp.Matrix(eom.c) + sp.Matrix(eom.g)
+    if friction is not None:
+        exact += friction
+    measured = _kernel(exact, args, robot, "u")
 
     return Model(eom, coefficients, columns, base, identified,
                  frozen(_values(columns.definitions, robot)),
                  frozen(_values(identified.definitions, robot)), full, reduced,
-                 lambda q, dq, ddq: known(q, dq, ddq)[..., 0], measured)
+                 lambda q, dq, ddq: known(q, dq, ddq)[..., 0],
+                 lambda q, dq, ddq: measured(q, dq, ddq)[..., 0])
 
 
 def _times(T: float, dt: float) -> np.ndarray:
