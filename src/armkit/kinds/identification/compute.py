@@ -18,6 +18,7 @@ import sympy as sp
 from armkit.analysis.identification import (
     Estimate,
     FourierSeries,
+    JointLimits,
     Samples,
     coverage,
     least_squares,
@@ -92,6 +93,7 @@ class Identification:
     estimate: Estimate
     covered: np.ndarray | None
     violations: tuple[str, ...]
+    limits: JointLimits
 
 
 def friction_of(eom: EquationsOfMotion) -> sp.MatrixBase | None:
@@ -222,4 +224,4 @@ def identify(inputs: IdentificationInputs) -> Identification:
                            np.random.default_rng(noise.seed + 1), noise.level)
     violations = tuple(inputs.excitation.limits.violations(samples))
     return Identification(model, series, run, v, frozen(predicted), full_rank, estimate, covered,
-                          violations)
+                          violations, inputs.excitation.limits)

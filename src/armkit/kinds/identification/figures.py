@@ -73,9 +73,14 @@ def excitation_figure(result: Identification, context: SolveContext) -> Figure:
     plt = _pyplot()
     s = result.excitation.samples
     fig, (ax_q, ax_dq) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    limits = result.limits
     for i in range(s.q.shape[1]):
-        ax_q.plot(s.t, s.q[:, i], lw=1.1, label=f"q{i + 1}")
-        ax_dq.plot(s.t, s.dq[:, i], lw=1.1)
+        line, = ax_q.plot(s.t, s.q[:, i], lw=1.1, label=f"q{i + 1}")
+        ax_dq.plot(s.t, s.dq[:, i], lw=1.1, color=line.get_color())
+        for bound in (limits.q_min[i], limits.q_max[i]):
+            ax_q.axhline(bound, color=line.get_color(), ls=":", lw=0.8)
+        for bound in (-limits.dq_max[i], limits.dq_max[i]):
+            ax_dq.axhline(bound, color=line.get_color(), ls=":", lw=0.8)
     ax_q.set_ylabel("q [rad or m]")
     ax_dq.set_ylabel("q̇ [rad/s or m/s]")
     ax_dq.set_xlabel("t [s]")
@@ -84,7 +89,7 @@ def excitation_figure(result: Identification, context: SolveContext) -> Figure:
         ax.grid(True, alpha=0.3)
     path = _save(plt, fig, context, f"{context.problem_id}_excitation.svg")
     return Figure(path, f"Excitation motion (condition number of the stacked regressor "
-                  f"{result.estimate.condition:.3g}).")
+                  f"{result.estimate.condition:.3g}); dotted: the joint limits.")
 
 
 def validation_figure(result: Identification, context: SolveContext) -> Figure:
