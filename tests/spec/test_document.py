@@ -414,6 +414,8 @@ KEY_CONSTANTS = {
     "armkit.kinds.collision_detection.references": ("REFERENCE_KEYS",),
     "armkit.kinds.collision_detection.inputs": ("GAIN_KEYS", "CONTACT_KEYS", "OBSERVER_KEYS",
                                                 "NOISE_KEYS", "SIMULATE_KEYS"),
+    "armkit.kinds.identification.inputs": ("EXCITATION_KEYS", "FOURIER_KEYS", "NOISE_KEYS",
+                                           "VALIDATION_KEYS", "REFERENCE_KEYS"),
 }
 
 

@@ -20,6 +20,7 @@ KIND_PACKAGES = {
     "redundancy": "armkit.kinds.redundancy",
     "regulation": "armkit.kinds.regulation",
     "collision-detection": "armkit.kinds.collision_detection",
+    "identification": "armkit.kinds.identification",
 }
 """``kind`` string -> the package whose ``KIND`` implements it (imported on first use)."""
 

@@ -38,6 +38,7 @@ KINDS = (
     "redundancy",
     "regulation",
     "collision-detection",
+    "identification",
 )
 COMMON_KEYS = ("armkit", "kind", "title", "statement", "symbols", "positive", "params",
                "reference")
@@ -55,6 +56,7 @@ KIND_SECTIONS: dict[str, tuple[str, ...]] = {
     "regulation": ("robot", "control", "model", "simulate"),
     "collision-detection": ("robot", "trajectory", "gains", "contact", "observer", "model",
                             "noise", "simulate"),
+    "identification": ("robot", "excitation", "noise", "validation"),
 }
 """The top-level sections each kind reads besides :data:`COMMON_KEYS` (``docs/spec-format.md``)."""
 TOP_LEVEL_KEYS = set(COMMON_KEYS).union(*KIND_SECTIONS.values())
