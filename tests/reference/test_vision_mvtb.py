@@ -88,3 +88,58 @@ def test_toolbox_projection_moves_as_the_interaction_matrix_says(camera):
     J = compiled.interaction_matrix(s[:, 0], s[:, 1], Z)
     to_pixels = np.kron(np.eye(3), np.asarray(camera.K)[:2, :2] / FOCAL)
     np.testing.assert_allclose(to_pixels @ J @ xi, p_dot.T.ravel(), rtol=1e-5, atol=1e-3)
+
+
+def _line_points(rng):
+    P1 = np.array([*rng.uniform(-0.4, 0.4, 2), rng.uniform(1.0, 2.0)])
+    return np.vstack([P1, P1 + [*rng.uniform(-0.5, 0.5, 2), rng.uniform(0.3, 1.0)]])
+
+
+def test_line_jacobian_matches_visjac_l(camera):
+    """The line matrix is the toolbox's visjac_l with its rows swapped and ρ scaled.
+
+    The toolbox orders the rows (θ, ρ) and works in normalized coordinates, ρ_n = ρ/λ, with
+    the plane ``a X + b Y + c Z + d = 0`` through the line; armkit's ``1/Z = A x + B y + C``
+    is that plane with ``(a, b, c, d) = (A, B, C, -1)``. So
+    ``J_armkit = diag(λ, 1) · J_visjac_l[[1, 0]]`` with the same θ.
+    """
+    from armkit.vision.lines import line_from_points, line_interaction_matrix
+
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        line = line_from_points(_line_points(rng), FOCAL)
+        J_toolbox = camera.visjac_l((line.theta, line.rho / FOCAL), (*line.plane, -1.0))
+        np.testing.assert_allclose(line_interaction_matrix(line),
+                                   np.diag([FOCAL, 1.0]) @ J_toolbox[[1, 0]], rtol=1e-9,
+                                   atol=1e-15)
+
+
+def _conic_parameters(T, centre, normal, radius):
+    """Toolbox ellipse parameters E of the circle seen from T, and its plane (A, B, C)."""
+    P0 = (centre - T[:3, 3]) @ T[:3, :3]
+    n = normal @ T[:3, :3]
+    d = n @ P0
+    Q = d**2 * np.eye(3) - d * (np.outer(n, P0) + np.outer(P0, n)) + (P0 @ P0 - radius**2) \
+        * np.outer(n, n)
+    # u^2 + E0 v^2 - 2 E1 u v + 2 E2 u + 2 E3 v + E4 = 0 (normalized coordinates)
+    return np.array([Q[1, 1], -Q[0, 1], Q[0, 2], Q[1, 2], Q[2, 2]]) / Q[0, 0], n / d
+
+
+@pytest.mark.xfail(reason="visjac_e (toolbox 2.4) disagrees with finite differences of the "
+                   "exact image conic: translational columns are halved by its final "
+                   "diag(0.5, 0.5, 0.5, 1, 1, 1) and several Ω entries differ in sign; "
+                   "armkit's ellipse features are checked against finite differences "
+                   "instead (tests/vision/test_ellipses.py)", strict=True)
+def test_visjac_e_against_finite_differences(camera):
+    """The toolbox's ellipse Jacobian against central differences of its own parameters."""
+    from armkit.vision.camera import se3_exp
+
+    centre = np.array([0.1, -0.05, 1.3])
+    normal = np.array([0.2, 0.3, -1.0]) / np.linalg.norm([0.2, 0.3, -1.0])
+    E, plane = _conic_parameters(np.eye(4), centre, normal, 0.2)
+    h = 1e-6
+    J_fd = np.column_stack([
+        (_conic_parameters(se3_exp(h * np.eye(6)[k]), centre, normal, 0.2)[0]
+         - _conic_parameters(se3_exp(-h * np.eye(6)[k]), centre, normal, 0.2)[0]) / (2 * h)
+        for k in range(6)])
+    np.testing.assert_allclose(camera.visjac_e(E, (*plane, -1.0)), J_fd, atol=1e-6)
