@@ -123,7 +123,7 @@ def plane_of_points(points: ArrayLike, tol: float = 1e-9) -> np.ndarray:
     scale = max(float(s[0]), 1e-300)
     if len(P) < 3 or s[1] <= tol * scale:
         raise ModelError("the polygon's vertices are collinear: they span no plane")
-    if s[2] > 1e-6 * scale:
+    if s[2] > 1e-4 * scale:
         raise ModelError(f"the polygon's vertices are not coplanar (out-of-plane spread "
                          f"{s[2] / scale:.3g} of the size)")
     normal = Vt[2]

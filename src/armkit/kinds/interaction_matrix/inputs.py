@@ -15,6 +15,7 @@ import numpy as np
 import sympy as sp
 
 from armkit.errors import MissingValueError, ModelError, PhysicalValueError
+from armkit.kinds.interaction_matrix.shapes import SHAPES, ShapeProblem, read_shape
 from armkit.spec.document import Spec, Table
 from armkit.vision.camera import points_in_camera, pose, rotation_from_rpy, rotation_look_at
 from armkit.vision.features import (
@@ -150,7 +151,8 @@ def _feature(features: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basi
              known: set) -> Feature:
     raw = features.raw("feature", "barycenter")
     if isinstance(raw, str):
-        choice = features.string("feature", "barycenter", choices=("points", "barycenter"))
+        choice = features.string("feature", "barycenter",
+                                 choices=("points", "barycenter", *SHAPES))
         return points_feature(symbols) if choice == "points" else barycenter_feature(symbols)
     expressions = features.expr_vector("feature", names)
     if not expressions:
@@ -358,7 +360,7 @@ def _stated(reference: Table, names: Mapping[str, sp.Basic], known: set,
         nullity_at_least=reference.integer("nullity_at_least", None, minimum=0))
 
 
-def read(spec: Spec) -> InteractionProblem:
+def read(spec: Spec) -> InteractionProblem | ShapeProblem:
     """Read and check every kind-specific key of ``spec``, ``[reference]`` included.
 
     Cheap: no derivation and no simulation (``armkit check`` stops here).
@@ -372,6 +374,10 @@ def read(spec: Spec) -> InteractionProblem:
     camera = spec.table("camera", required=True)
     camera.check_keys(("focal",))
     features = spec.table("features", required=True)
+    shape = features.raw("feature", None)
+    if isinstance(shape, str) and shape in SHAPES:
+        focal_expr, focal_value = _focal(spec, camera)
+        return read_shape(spec, shape, focal_expr, focal_value)
     features.check_keys(("points", "feature"))
     n = features.integer("points", minimum=1, maximum=MAX_POINTS)
     symbols, focal, names, constants = _image_model(spec, camera, n)

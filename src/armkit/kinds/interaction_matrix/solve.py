@@ -29,6 +29,7 @@ from armkit.kinds.interaction_matrix.servo import (
     servo_step,
     servo_summary,
 )
+from armkit.kinds.interaction_matrix.shapes import ShapeProblem, solve_shape
 from armkit.kinds.interaction_matrix.steps import derivation_steps
 from armkit.results import Figure, ProblemResult, Reference
 from armkit.vision.features import VELOCITY_NAMES
@@ -98,16 +99,18 @@ def _summary(analysis: Analysis, outcome: ServoOutcome | None) -> str:
             + servo_summary(outcome))
 
 
-def solve(problem: InteractionProblem, context: SolveContext) -> ProblemResult:
+def solve(problem: InteractionProblem | ShapeProblem, context: SolveContext) -> ProblemResult:
     """Derive J, its null space, check the candidates and references, and run IBVS.
 
     Parameters
     ----------
-    problem : InteractionProblem
+    problem : InteractionProblem or ShapeProblem
         What :func:`armkit.kinds.interaction_matrix.inputs.read` read from the spec.
     context : SolveContext
         Output folder, progress, and ``quick`` (at most 400 IBVS samples).
     """
+    if isinstance(problem, ShapeProblem):
+        return solve_shape(problem, context)
     if context.quick:
         problem = problem.with_quick_servo()
     # compute
