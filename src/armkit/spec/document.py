@@ -46,7 +46,7 @@ KIND_SECTIONS: dict[str, tuple[str, ...]] = {
     "constrained-dynamics": ("robot", "constraints", "dynamics", "evaluate", "simulate"),
     "tracking-comparison": ("robot", "trajectory", "gains", "evaluate", "simulate",
                             "anthropometry"),
-    "interaction-matrix": ("camera", "features", "evaluate", "servo"),
+    "interaction-matrix": ("camera", "features", "evaluate", "servo", "robot", "limits"),
     "obstacle-avoidance": ("robot", "task", "obstacle", "sensor", "controllers", "simulate",
                            "sweep", "evaluate"),
     "redundancy": ("robot", "tasks", "limits", "evaluate", "simulate"),

@@ -15,9 +15,17 @@ import numpy as np
 import sympy as sp
 
 from armkit.errors import MissingValueError, ModelError, PhysicalValueError
+from armkit.kinds.interaction_matrix.arm import read_arm
+from armkit.kinds.interaction_matrix.comparison import (
+    COMPARISON_KEYS,
+    ComparisonSettings,
+    read_bounds,
+    read_comparison,
+)
 from armkit.kinds.interaction_matrix.shapes import SHAPES, ShapeProblem, read_shape
 from armkit.spec.document import Spec, Table
 from armkit.vision.camera import points_in_camera, pose, rotation_from_rpy, rotation_look_at
+from armkit.vision.eye_in_hand import EyeInHandSettings
 from armkit.vision.features import (
     CompiledFeature,
     Feature,
@@ -37,10 +45,10 @@ from armkit.vision.ibvs import (
 )
 
 TOP_KEYS = ("armkit", "kind", "title", "statement", "symbols", "positive", "params",
-            "camera", "features", "evaluate", "servo", "reference")
+            "camera", "features", "evaluate", "servo", "reference", "robot", "limits")
 SERVO_KEYS = ("points", "initial", "desired", "gain", "interaction", "depth", "depth_gain",
               "depth_initial", "excitation", "T", "dt", "tolerance", "stop_when_converged",
-              "secondary")
+              "secondary", *COMPARISON_KEYS)
 POSE_KEYS = ("position", "rpy", "look_at", "roll", "up")
 REFERENCE_KEYS = ("J", "J_value", "null_motions", "rank", "nullity", "nullity_at_least")
 MAX_POINTS = 12
@@ -98,12 +106,17 @@ class InteractionProblem:
     servo: ServoSettings | None
     names: Mapping[str, sp.Basic]              # every name an expression may use
     stated: StatedAnswers
+    comparison: ComparisonSettings | None = None  # [servo] compare / [camera] image
+    arm: EyeInHandSettings | None = None       # eye-in-hand run with a [robot]
 
     def with_quick_servo(self) -> InteractionProblem:
         """Return a copy whose IBVS run has at most :data:`QUICK_SERVO_SAMPLES` samples.
 
         What ``armkit solve --quick`` solves: ``dt`` becomes ``max(dt, T / 400)``.
         """
+        if self.arm is not None:
+            dt = max(self.arm.dt, self.arm.duration / QUICK_SERVO_SAMPLES)
+            return replace(self, arm=replace(self.arm, dt=dt))
         if self.servo is None:
             return self
         dt = max(self.servo.dt, self.servo.duration / QUICK_SERVO_SAMPLES)
@@ -372,7 +385,7 @@ def read(spec: Spec) -> InteractionProblem | ShapeProblem:
     """
     spec.table().check_keys(TOP_KEYS)
     camera = spec.table("camera", required=True)
-    camera.check_keys(("focal",))
+    camera.check_keys(("focal", "image", "mount"))
     features = spec.table("features", required=True)
     shape = features.raw("feature", None)
     if isinstance(shape, str) and shape in SHAPES:
@@ -393,7 +406,14 @@ def read(spec: Spec) -> InteractionProblem | ShapeProblem:
     _check_finite_at_point(evaluate, compiled, u, v, Z)
     reference = spec.table("reference")
     reference.check_keys(REFERENCE_KEYS)
-    servo = _servo(spec, symbols, compiled, names, constants, known, focal)
+    bounds = read_bounds(camera)
+    if "mount" in camera and "robot" not in spec.data:
+        raise camera.error("mount", "[camera.mount] places the camera on an arm's tip: it "
+                           "needs a [robot]")
+    arm = read_arm(spec, camera, focal) if "robot" in spec.data else None
+    servo = None if arm else _servo(spec, symbols, compiled, names, constants, known, focal)
+    comparison = (read_comparison(spec.table("servo"), bounds) if servo is not None
+                  else None)
     stated = _stated(reference, names, known, values, feature.size)
     return InteractionProblem(spec, symbols, feature, compiled, focal, constants, u, v, Z,
-                              candidates, servo, names, stated)
+                              candidates, servo, names, stated, comparison, arm)

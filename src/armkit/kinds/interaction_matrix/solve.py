@@ -11,12 +11,23 @@ once, by :func:`armkit.kinds.interaction_matrix.inputs.read`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from armkit.kinds.base import SolveContext
 from armkit.kinds.interaction_matrix.analysis import Analysis, analyze
+from armkit.kinds.interaction_matrix.arm import arm_finding, arm_result
+from armkit.kinds.interaction_matrix.comparison import (
+    ComparisonOutcome,
+    comparison_figures,
+    comparison_findings,
+    comparison_result,
+    fov_result,
+    run_comparison,
+)
 from armkit.kinds.interaction_matrix.figures import servo_figures
 from armkit.kinds.interaction_matrix.inputs import InteractionProblem
 from armkit.kinds.interaction_matrix.references import compare_references
@@ -32,6 +43,7 @@ from armkit.kinds.interaction_matrix.servo import (
 from armkit.kinds.interaction_matrix.shapes import ShapeProblem, solve_shape
 from armkit.kinds.interaction_matrix.steps import derivation_steps
 from armkit.results import Figure, ProblemResult, Reference
+from armkit.vision.eye_in_hand import EyeInHandRun, simulate_eye_in_hand
 from armkit.vision.features import VELOCITY_NAMES
 
 NAME = "interaction-matrix"
@@ -99,6 +111,61 @@ def _summary(analysis: Analysis, outcome: ServoOutcome | None) -> str:
             + servo_summary(outcome))
 
 
+@dataclass(frozen=True)
+class _Extras:
+    """The comparison of laws and the eye-in-hand run, when the spec asks for them."""
+
+    comparison: ComparisonOutcome | None
+    arm: EyeInHandRun | None
+
+
+def _run_extras(problem: InteractionProblem, context: SolveContext) -> _Extras:
+    comparison = None
+    settings, servo = problem.comparison, problem.servo
+    if settings is not None and settings.laws and servo is not None:
+        task = context.task("servo-law comparison", 1)
+        comparison = run_comparison(settings, np.asarray(servo.points_world),
+                                    np.asarray(servo.initial_pose),
+                                    np.asarray(servo.desired_pose), servo.focal,
+                                    servo.primary.gain, servo.dt, servo.duration)
+        task.close()
+    arm = simulate_eye_in_hand(problem.arm) if problem.arm is not None else None
+    return _Extras(comparison, arm)
+
+
+def _record_extras(problem: InteractionProblem, outcome: ServoOutcome | None, extras: _Extras,
+                   results: dict[str, Any], findings: list[str]) -> None:
+    """Add the FOV report, the comparison and the eye-in-hand run to results and findings."""
+    bounds = problem.comparison.bounds if problem.comparison is not None else None
+    if outcome is not None and outcome.run is not None and bounds is not None:
+        fov = fov_result(outcome.run.t, outcome.run.image, bounds)
+        results["servo"] = {**results["servo"], "fov": fov}
+        findings.append("IBVS field of view: " + (
+            f"points {fov['points_left_image']} left the image (first at "
+            f"{fov['first_exit_time']:.3g} s)." if fov["left_image"]
+            else "every point stayed in the image."))
+    if extras.comparison is not None:
+        results["servo_comparison"] = comparison_result(extras.comparison)
+        findings += comparison_findings(extras.comparison)
+    if extras.arm is not None and problem.arm is not None:
+        results["eye_in_hand"] = arm_result(extras.arm, problem.arm)
+        findings.append(arm_finding(results["eye_in_hand"]))
+
+
+def _extra_figures(problem: InteractionProblem, extras: _Extras, context: SolveContext
+                   ) -> list[Figure]:
+    figures: list[Figure] = []
+    if extras.comparison is not None and problem.servo is not None:
+        figures += comparison_figures(extras.comparison, np.asarray(problem.servo.points_world),
+                                      context.figures_dir, context.problem_id)
+    if extras.arm is not None:
+        from armkit.kinds.interaction_matrix.comparison_plots import arm_figures
+
+        bounds = problem.comparison.bounds if problem.comparison is not None else None
+        figures += arm_figures(extras.arm, bounds, context.figures_dir, context.problem_id)
+    return figures
+
+
 def solve(problem: InteractionProblem | ShapeProblem, context: SolveContext) -> ProblemResult:
     """Derive J, its null space, check the candidates and references, and run IBVS.
 
@@ -117,12 +184,14 @@ def solve(problem: InteractionProblem | ShapeProblem, context: SolveContext) -> 
     analysis = analyze(problem)
     references = compare_references(problem, analysis)
     outcome = run_servo(problem, context)
+    extras = _run_extras(problem, context)
     # record
     servo = servo_result(outcome) if outcome is not None else None
     results = _results(problem, analysis, servo)
     findings = _analysis_findings(analysis) + _reference_findings(references)
     if outcome is not None and servo is not None:
         findings.append(servo_finding(outcome, servo))
+    _record_extras(problem, outcome, extras, results, findings)
     # present
     steps = derivation_steps(problem, analysis)
     ibvs_step = servo_step(outcome) if outcome is not None else None
@@ -131,7 +200,8 @@ def solve(problem: InteractionProblem | ShapeProblem, context: SolveContext) -> 
     spec = problem.spec
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          results=results, findings=findings, references=references,
-                         steps=steps, figures=_figures(problem, outcome, context),
+                         steps=steps, figures=_figures(problem, outcome, context)
+                         + _extra_figures(problem, extras, context),
                          statement=spec.statement, summary=_summary(analysis, outcome))
 
 
