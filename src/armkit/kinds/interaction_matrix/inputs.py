@@ -22,9 +22,10 @@ from armkit.kinds.interaction_matrix.comparison import (
     read_bounds,
     read_comparison,
 )
+from armkit.kinds.interaction_matrix.poses import read_pose
 from armkit.kinds.interaction_matrix.shapes import SHAPES, ShapeProblem, read_shape
 from armkit.spec.document import Spec, Table
-from armkit.vision.camera import points_in_camera, pose, rotation_from_rpy, rotation_look_at
+from armkit.vision.camera import points_in_camera
 from armkit.vision.eye_in_hand import EyeInHandSettings
 from armkit.vision.features import (
     CompiledFeature,
@@ -49,7 +50,6 @@ TOP_KEYS = ("armkit", "kind", "title", "statement", "symbols", "positive", "para
 SERVO_KEYS = ("points", "initial", "desired", "gain", "interaction", "depth", "depth_gain",
               "depth_initial", "excitation", "T", "dt", "tolerance", "stop_when_converged",
               "secondary", *COMPARISON_KEYS)
-POSE_KEYS = ("position", "rpy", "look_at", "roll", "up")
 REFERENCE_KEYS = ("J", "J_value", "null_motions", "rank", "nullity", "nullity_at_least")
 MAX_POINTS = 12
 MAX_SERVO_STEPS = 200_000
@@ -180,26 +180,6 @@ def _feature(features: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basi
     return feature
 
 
-def _pose(table: Table, what: str) -> np.ndarray:
-    table.check_keys(POSE_KEYS)
-    position = table.vector("position", length=3)
-    if "rpy" in table and "look_at" in table:
-        raise table.error("look_at", f"{what}: give either rpy or look_at, not both")
-    try:
-        if "look_at" in table:
-            R = rotation_look_at(position, table.vector("look_at", length=3),
-                                 table.vector("up", np.array([0.0, -1.0, 0.0]), length=3),
-                                 table.number("roll", 0.0))
-        else:
-            for key in ("roll", "up"):
-                if key in table:
-                    raise table.error(key, f"{table.where(key)} only goes with look_at")
-            R = rotation_from_rpy(table.vector("rpy", np.zeros(3), length=3))
-    except ModelError as exc:
-        raise table.error("look_at", f"{what}: {exc}") from None
-    return pose(position, R)
-
-
 def _secondary(servo: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basic],
                constants: Mapping[sp.Symbol, float], known: set) -> tuple[Task, ...]:
     tasks: list[Task] = []
@@ -229,8 +209,8 @@ def _servo(spec: Spec, symbols: ImageSymbols, compiled: CompiledFeature,
     servo.check_keys(SERVO_KEYS)
     n = symbols.n
     points = servo.matrix("points", shape=(n, 3))
-    initial = _pose(servo.table("initial", required=True), "[servo.initial]")
-    desired = _pose(servo.table("desired", required=True), "[servo.desired]")
+    initial = read_pose(servo.table("initial", required=True), "[servo.initial]")
+    desired = read_pose(servo.table("desired", required=True), "[servo.desired]")
     for key, T in (("initial", initial), ("desired", desired)):
         Z = points_in_camera(T, points)[:, 2]
         if np.any(Z <= 0):

@@ -19,6 +19,13 @@ import sympy as sp
 from armkit.errors import ModelError
 from armkit.kinds.base import SolveContext
 from armkit.kinds.compare import compare_claim, compare_numeric
+from armkit.kinds.interaction_matrix.shape_servo import (
+    ShapeServo,
+    read_shape_servo,
+    run_shape_servo,
+    shape_servo_figures,
+    shape_servo_result,
+)
 from armkit.results import ProblemResult, Reference, Step
 from armkit.spec.document import Spec, Table
 from armkit.symbolic.latex import latex
@@ -34,6 +41,7 @@ from armkit.vision.lines import (
     line_symbols,
 )
 from armkit.vision.moments import (
+    MomentFeatures,
     moment_feature,
     moment_features,
     moment_symbols,
@@ -79,6 +87,7 @@ class ShapeProblem:
     desired_depth: float | None
     desired_area: float | None
     stated: Mapping[str, Any]
+    servo: ShapeServo | None = None
 
 
 def _object(shape: str, evaluate: Table) -> dict[str, Any]:
@@ -178,7 +187,8 @@ def read_shape(spec: Spec, shape: str, focal: sp.Expr, focal_value: float) -> Sh
             stated[key] = reference.integer(key, minimum=0)
     return ShapeProblem(spec, shape, focal, focal_value, names, obj,
                         evaluate.number("desired_depth", None, positive=True),
-                        evaluate.number("desired_area", None, positive=True), stated)
+                        evaluate.number("desired_area", None, positive=True), stated,
+                        read_shape_servo(spec, shape))
 
 
 @dataclass(frozen=True)
@@ -191,6 +201,7 @@ class ShapeAnalysis:
     J_value: np.ndarray
     plane: tuple[float, float, float]
     notes: tuple[str, ...]
+    features: MomentFeatures | None = None
 
 
 def _line_analysis(problem: ShapeProblem) -> ShapeAnalysis:
@@ -225,7 +236,7 @@ def _moment_analysis(problem: ShapeProblem) -> ShapeAnalysis:
     value = F.value(moments, constants)
     J_value = F.interaction_matrix(moments, plane, constants)
     return ShapeAnalysis(F.expressions, F.J, value, J_value, plane,  # type: ignore[arg-type]
-                         tuple(notes))
+                         tuple(notes), F)
 
 
 def _references(problem: ShapeProblem, analysis: ShapeAnalysis, rank: int, nullity: int
@@ -282,10 +293,22 @@ def solve_shape(problem: ShapeProblem, context: SolveContext) -> ProblemResult:
                 "the evaluation point."]
     findings += [f"reference {r.name}: {'agrees' if r.agrees else 'disagrees'} — {r.detail}"
                  for r in references]
+    figures = []
+    if problem.servo is not None:
+        run = run_shape_servo(problem.shape, problem.names, problem.servo, problem.focal_value,
+                              analysis.features, problem.desired_depth)
+        results["servo"] = shape_servo_result(run)
+        findings.append(f"Servo on {', '.join(problem.names)}: {run.reason}; fitted decay rate "
+                        f"{results['servo']['decay_rate']:.4g} 1/s for the commanded "
+                        f"{run.gain:g} 1/s; camera path "
+                        f"{results['servo']['camera_path_length']:.3g} m.")
+        figures = shape_servo_figures(run, problem.names, context.figures_dir,
+                                      context.problem_id)
     spec = problem.spec
     return ProblemResult(id=context.problem_id, kind="interaction-matrix", title=spec.title,
                          spec=spec.source, results=results, findings=findings,
                          references=references, steps=_steps(problem, analysis, null.rank),
+                         figures=figures,
                          statement=spec.statement,
                          summary=f"{problem.shape}: rank {null.rank}, nullity {null.nullity}")
 
