@@ -106,6 +106,7 @@ def _tilted_polygon():
     return local @ R.T + np.array([0.05, -0.03, 1.2])
 
 
+@pytest.mark.slow
 def test_moment_features_match_finite_differences(features, fd):
     """J of every moment feature equals finite differences of the projected polygon."""
     F, constants = features

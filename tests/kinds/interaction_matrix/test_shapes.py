@@ -61,6 +61,7 @@ def test_moments_spec_in_the_order_asked(tmp_path):
     assert np.asarray(results["J_value"]).shape == (3, 6)
 
 
+@pytest.mark.slow
 def test_ellipse_spec_of_a_sphere(tmp_path):
     """An ellipse feature: five normalized moments of the sphere's image, rank 3.
 
@@ -82,3 +83,28 @@ def test_bad_shapes_are_located_errors(text, match):
     """A bad object or feature name is one located error at read time."""
     with pytest.raises(SpecError, match=match):
         read(parse_spec(text, "bad.toml"))
+
+
+LINE_SERVO = LINE.replace("lambda = 0.8", "lambda = 1.0") + """[servo]
+line = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+gain = 1.5
+T = 2.0
+dt = 0.02
+follow = [0.2, 0, 0, 0, 0, 0]
+[servo.initial]
+position = [0.3, 0.25, 1.2]
+look_at = [0.5, 0.0, 0.0]
+roll = 0.4
+[servo.desired]
+position = [0.0, 0.0, 1.0]
+look_at = [0.0, 0.0, 0.0]
+"""
+
+
+def test_line_following_decays_and_travels_along_the_line(tmp_path):
+    """The line error decays at the sampled commanded rate; the camera moves along x."""
+    servo = _solve(LINE_SERVO, tmp_path)["servo"]
+    assert servo["decay_rate"] == pytest.approx(-np.log(1 - 1.5 * 0.02) / 0.02, rel=0.01)
+    assert servo["final_error"] < 0.06 * servo["initial_error"]
+    dx, dy, _ = servo["camera_displacement"]
+    assert abs(dx) > 0.25 and abs(dx) > 3 * abs(dy)   # along the line (world x)
