@@ -35,7 +35,7 @@ def _compare(text):
 
 
 def test_three_laws_from_the_same_start():
-    """compare = [...]: one summary per law, PBVS straight, IBVS far from straight."""
+    """A comparison: one summary per law, PBVS straight, IBVS far from straight."""
     laws = _compare(_builtin_text("servo-laws", **{"T = 4.0": "T = 2.0"}))
     assert set(laws) == {"ibvs", "pbvs", "2.5d"}
     assert laws["pbvs"]["camera_path_straightness"] == pytest.approx(1.0, abs=1e-4)
@@ -44,7 +44,7 @@ def test_three_laws_from_the_same_start():
 
 
 def test_fov_qp_keeps_every_law_inside():
-    """fov = "qp": no law lets a point leave the image."""
+    """With fov = "qp" no law lets a point leave the image."""
     laws = _compare(_builtin_text("servo-laws-fov", **{"T = 4.0": "T = 2.0"}))
     assert not any(s["left_image"] for s in laws.values())
     assert laws["pbvs"]["qp_active_samples"] > 0
