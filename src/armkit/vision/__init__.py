@@ -1,7 +1,8 @@
-"""Visual servoing: camera, image features, interaction matrices and IBVS simulation.
+"""Visual servoing: camera, image features, interaction matrices and servo simulation.
 
-Pinhole camera, point and composed image features, interaction matrices (symbolic and
-numeric), their null spaces, and IBVS simulation.
+Pinhole camera; point, composed, line, ellipse and image-moment features with their
+interaction matrices (symbolic and numeric); null spaces; IBVS, PBVS and 2½-D servoing
+with a field-of-view constraint; servoing on any feature; eye-in-hand on an arm.
 
 Conventions in ``docs/vision.md``: image-plane coordinates ``u = λ X / Z``, camera velocity
 ``(V, Ω)`` in the camera frame, the point interaction matrix of the seed's Exercise 2.
@@ -26,6 +27,21 @@ from armkit.vision.camera import (
     rotation_look_at,
     se3_exp,
 )
+from armkit.vision.ellipses import (
+    ELLIPSE_FEATURE_NAMES,
+    ImageEllipse,
+    circle_ellipse,
+    sphere_ellipse,
+)
+from armkit.vision.eye_in_hand import (
+    ArmKinematics,
+    EyeInHandRun,
+    EyeInHandSettings,
+    arm_kinematics,
+    simulate_eye_in_hand,
+    twist_transform,
+)
+from armkit.vision.feature_servo import FeatureServoRun, simulate_feature_servo
 from armkit.vision.features import (
     VELOCITY_NAMES,
     CompiledFeature,
@@ -49,6 +65,25 @@ from armkit.vision.ibvs import (
     simulate_ibvs,
     task_priority,
 )
+from armkit.vision.laws import LAWS, LawRun, simulate_law, theta_u
+from armkit.vision.lines import (
+    LINE_FEATURE_NAMES,
+    ImageLine,
+    line_from_planes,
+    line_from_points,
+    line_interaction_matrix,
+    line_interaction_matrix_symbolic,
+    line_symbols,
+)
+from armkit.vision.moments import (
+    MOMENT_FEATURES,
+    MomentFeatures,
+    moment_features,
+    moment_interaction_row,
+    moment_symbols,
+    plane_of_points,
+    polygon_moments,
+)
 from armkit.vision.nullspace import (
     NullSpace,
     describe_motion,
@@ -69,4 +104,12 @@ __all__ = [
     "task_priority",
     "NullSpace", "describe_motion", "numeric_null_space", "numeric_rank", "select_pivots",
     "symbolic_null_basis",
+    "ELLIPSE_FEATURE_NAMES", "ImageEllipse", "circle_ellipse", "sphere_ellipse",
+    "ArmKinematics", "EyeInHandRun", "EyeInHandSettings", "arm_kinematics",
+    "simulate_eye_in_hand", "twist_transform", "FeatureServoRun", "simulate_feature_servo",
+    "LAWS", "LawRun", "simulate_law", "theta_u",
+    "LINE_FEATURE_NAMES", "ImageLine", "line_from_planes", "line_from_points",
+    "line_interaction_matrix", "line_interaction_matrix_symbolic", "line_symbols",
+    "MOMENT_FEATURES", "MomentFeatures", "moment_features", "moment_interaction_row",
+    "moment_symbols", "plane_of_points", "polygon_moments",
 ]

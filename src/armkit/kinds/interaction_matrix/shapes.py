@@ -16,7 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 import sympy as sp
 
-from armkit.errors import ModelError
+from armkit.errors import ModelError, SimulationDivergedError
 from armkit.kinds.base import SolveContext
 from armkit.kinds.compare import compare_claim, compare_numeric
 from armkit.kinds.interaction_matrix.shape_servo import (
@@ -294,9 +294,15 @@ def solve_shape(problem: ShapeProblem, context: SolveContext) -> ProblemResult:
     findings += [f"reference {r.name}: {'agrees' if r.agrees else 'disagrees'} — {r.detail}"
                  for r in references]
     figures = []
+    run = None
     if problem.servo is not None:
-        run = run_shape_servo(problem.shape, problem.names, problem.servo, problem.focal_value,
-                              analysis.features, problem.desired_depth)
+        try:
+            run = run_shape_servo(problem.shape, problem.names, problem.servo,
+                                  problem.focal_value, analysis.features, problem.desired_depth)
+        except (ModelError, SimulationDivergedError) as exc:   # an outcome; J still stands
+            results["servo"] = {"converged": False, "reason": str(exc)}
+            findings.append(f"Servo: the simulation failed ({exc}); no figures.")
+    if run is not None:
         results["servo"] = shape_servo_result(run)
         findings.append(f"Servo on {', '.join(problem.names)}: {run.reason}; fitted decay rate "
                         f"{results['servo']['decay_rate']:.4g} 1/s for the commanded "

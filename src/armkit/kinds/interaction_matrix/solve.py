@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from armkit.errors import ModelError, SimulationDivergedError
 from armkit.kinds.base import SolveContext
 from armkit.kinds.interaction_matrix.analysis import Analysis, analyze
 from armkit.kinds.interaction_matrix.arm import arm_finding, arm_result
@@ -104,11 +105,17 @@ def _figures(problem: InteractionProblem, outcome: ServoOutcome | None,
                          context.problem_id)
 
 
-def _summary(analysis: Analysis, outcome: ServoOutcome | None) -> str:
+def _summary(analysis: Analysis, outcome: ServoOutcome | None, extras: _Extras) -> str:
     in_null = sum(c.in_null_space for c in analysis.candidates)
-    return (f"rank {analysis.null.rank}, nullity {analysis.null.nullity}; "
+    text = (f"rank {analysis.null.rank}, nullity {analysis.null.nullity}; "
             f"{in_null}/{len(analysis.candidates)} candidates in the null space"
             + servo_summary(outcome))
+    if extras.comparison is not None:
+        text += "; compared " + ", ".join(extras.comparison.runs)
+    if extras.arm is not None:
+        e = extras.arm.error_norm
+        text += f"; eye-in-hand error {e[0]:.3g} → {e[-1]:.3g}"
+    return text
 
 
 @dataclass(frozen=True)
@@ -117,6 +124,7 @@ class _Extras:
 
     comparison: ComparisonOutcome | None
     arm: EyeInHandRun | None
+    arm_failure: str = ""
 
 
 def _run_extras(problem: InteractionProblem, context: SolveContext) -> _Extras:
@@ -129,8 +137,15 @@ def _run_extras(problem: InteractionProblem, context: SolveContext) -> _Extras:
                                     np.asarray(servo.desired_pose), servo.focal,
                                     servo.primary.gain, servo.dt, servo.duration)
         task.close()
-    arm = simulate_eye_in_hand(problem.arm) if problem.arm is not None else None
-    return _Extras(comparison, arm)
+    if problem.arm is None:
+        return _Extras(comparison, None)
+    task = context.task("eye-in-hand simulation", 1)
+    try:
+        return _Extras(comparison, simulate_eye_in_hand(problem.arm))
+    except (ModelError, SimulationDivergedError) as exc:   # an outcome, J still stands
+        return _Extras(comparison, None, str(exc))
+    finally:
+        task.close()
 
 
 def _record_extras(problem: InteractionProblem, outcome: ServoOutcome | None, extras: _Extras,
@@ -150,6 +165,9 @@ def _record_extras(problem: InteractionProblem, outcome: ServoOutcome | None, ex
     if extras.arm is not None and problem.arm is not None:
         results["eye_in_hand"] = arm_result(extras.arm, problem.arm)
         findings.append(arm_finding(results["eye_in_hand"]))
+    elif extras.arm_failure:
+        results["eye_in_hand"] = {"failed": extras.arm_failure}
+        findings.append(f"Eye-in-hand: the run failed ({extras.arm_failure}); no figures.")
 
 
 def _extra_figures(problem: InteractionProblem, extras: _Extras, context: SolveContext
@@ -202,7 +220,7 @@ def solve(problem: InteractionProblem | ShapeProblem, context: SolveContext) -> 
                          results=results, findings=findings, references=references,
                          steps=steps, figures=_figures(problem, outcome, context)
                          + _extra_figures(problem, extras, context),
-                         statement=spec.statement, summary=_summary(analysis, outcome))
+                         statement=spec.statement, summary=_summary(analysis, outcome, extras))
 
 
 __all__ = ["NAME", "solve"]
