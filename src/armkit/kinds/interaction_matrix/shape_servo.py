@@ -161,9 +161,56 @@ def shape_servo_result(run: FeatureServoRun) -> dict[str, Any]:
             "camera_displacement": (p[-1] - p[0]).tolist()}
 
 
-def shape_servo_figures(run: FeatureServoRun, names: tuple[str, ...], directory: Path,
-                        problem_id: str) -> list[Figure]:
-    """Draw the features' errors and the camera path (Matplotlib imported here)."""
+def _image_outline(shape: str, obj: Mapping[str, Any], T: np.ndarray, focal: float
+                   ) -> np.ndarray | None:
+    """Return image points to draw the object seen from ``T`` (None when not drawable)."""
+    seen = in_camera(obj, T)
+    if shape == "moments":
+        P = seen["polygon"]
+        return project(np.vstack([P, P[:1]]), focal) if np.all(P[:, 2] > 0) else None
+    if shape == "line":
+        line = line_from_points(seen["points"], focal)
+        c, s = np.cos(line.theta), np.sin(line.theta)
+        t = np.linspace(-1.0, 1.0, 2) * focal
+        return np.column_stack([line.rho * c - t * s, line.rho * s + t * c])
+    e = (circle_ellipse(seen["centre"], seen["normal"], seen["radius"], focal)
+         if seen["kind"] == "circle" else sphere_ellipse(seen["centre"], seen["radius"], focal))
+    w, V = np.linalg.eigh(4 * e.second)
+    a = np.linspace(0, 2 * np.pi, 60)
+    return e.centre + (np.column_stack([np.cos(a), np.sin(a)]) * np.sqrt(w)) @ V.T
+
+
+def _image_figure(plt, shape: str, run: FeatureServoRun, settings: ShapeServo, focal: float,
+                  directory: Path, problem_id: str) -> Figure:
+    fig, ax = plt.subplots(figsize=(5.0, 4.2))
+    picks = np.linspace(0, len(run.t) - 1, 6).astype(int)
+    for rank, k in enumerate(picks):
+        outline = _image_outline(shape, settings.obj, run.poses[k], focal)
+        if outline is not None:
+            shade = 0.8 - 0.6 * rank / max(len(picks) - 1, 1)
+            ax.plot(outline[:, 0], outline[:, 1], color=str(shade), lw=1.0,
+                    label=f"t = {run.t[k]:.2g} s")
+    goal = _image_outline(shape, settings.obj, settings.desired, focal)
+    if goal is not None:
+        ax.plot(goal[:, 0], goal[:, 1], "r--", lw=1.2, label="goal")
+    ax.set_xlabel("u (image plane)")
+    ax.set_ylabel("v (image plane, down)")
+    ax.set_xlim(-focal, focal)
+    ax.set_ylim(focal, -focal)
+    ax.set_aspect("equal")
+    ax.legend(fontsize=6)
+    path = directory / f"{problem_id}_shape_image.svg"
+    fig.tight_layout()
+    fig.savefig(path, format="svg")
+    plt.close(fig)
+    return Figure(f"figures/{path.name}", "The object in the image at a few samples (light "
+                  "to dark) and at the goal (red, dashed).")
+
+
+def shape_servo_figures(shape: str, run: FeatureServoRun, names: tuple[str, ...],
+                        settings: ShapeServo, focal: float, directory: Path, problem_id: str
+                        ) -> list[Figure]:
+    """Draw the image, the features' errors and the camera path (Matplotlib imported here)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -196,7 +243,7 @@ def shape_servo_figures(run: FeatureServoRun, names: tuple[str, ...], directory:
     fig.savefig(path, format="svg")
     plt.close(fig)
     paths.append(Figure(f"figures/{path.name}", "3-D path of the camera centre (world frame)."))
-    return paths
+    return [_image_figure(plt, shape, run, settings, focal, directory, problem_id)] + paths
 
 
 __all__ = ["SHAPE_SERVO_KEYS", "ShapeServo", "feature_of_pose", "in_camera", "read_shape_servo",

@@ -26,7 +26,7 @@ from armkit.kinds.interaction_matrix.shape_servo import (
     shape_servo_figures,
     shape_servo_result,
 )
-from armkit.results import ProblemResult, Reference, Step
+from armkit.results import Figure, ProblemResult, Reference, Step
 from armkit.spec.document import Spec, Table
 from armkit.symbolic.latex import latex
 from armkit.vision.camera import project
@@ -266,7 +266,8 @@ def _steps(problem: ShapeProblem, analysis: ShapeAnalysis, rank: int) -> list[St
         Step("Feature", f"{what}; rows {rows}. " + " ".join(analysis.notes),
              (r"\mathbf f = " + latex(analysis.expressions),)),
         Step("Interaction matrix", f"Derived symbolically ({derivation}); at the evaluation "
-             f"point A = {A:.4g}, B = {B:.4g}, C = {C:.4g} 1/m, λ = {problem.focal_value:g}.",
+             f"point A = {A + 0.0:.4g}, B = {B + 0.0:.4g}, C = {C + 0.0:.4g} 1/m, "
+             f"λ = {problem.focal_value:g}.",
              ("J = " + latex(analysis.J) if sp.count_ops(analysis.J) < 4000 else
               r"J = \frac{\partial \mathbf f}{\partial \mathbf m} L_{\mathbf m}",
               r"J\big|_{\text{eval}} = " + latex(sp.Matrix(analysis.J_value).evalf(4)))),
@@ -274,8 +275,40 @@ def _steps(problem: ShapeProblem, analysis: ShapeAnalysis, rank: int) -> list[St
     ]
 
 
+@dataclass(frozen=True)
+class _ServoRecord:
+    """What a shape servo run adds: its result, a finding, a step and figures."""
+
+    result: dict[str, Any]
+    finding: str
+    steps: tuple[Step, ...] = ()
+    figures: tuple[Figure, ...] = ()
+
+
+def _servo_record(problem: ShapeProblem, servo: ShapeServo, analysis: ShapeAnalysis,
+                  context: SolveContext) -> _ServoRecord:
+    """Run the shape's ``[servo]``; a failed run is an outcome (a finding), not an error."""
+    try:
+        run = run_shape_servo(problem.shape, problem.names, servo, problem.focal_value,
+                              analysis.features, problem.desired_depth)
+    except (ModelError, SimulationDivergedError) as exc:   # J still stands
+        return _ServoRecord({"converged": False, "reason": str(exc)},
+                            f"Servo: the simulation failed ({exc}); no figures.")
+    result = shape_servo_result(run)
+    finding = (f"Servo on {', '.join(problem.names)}: {run.reason}; fitted decay rate "
+               f"{result['decay_rate']:.4g} 1/s for the commanded {run.gain:g} 1/s; camera "
+               f"path {result['camera_path_length']:.3g} m.")
+    follow = f", ξ_f = {list(servo.follow)}" if servo.follow is not None else ""
+    step = Step("Servo", f"Law ξ = −k J⁺ e + (I − J⁺J) ξ_f with k = {run.gain:g} 1/s, J at "
+                f"the current features with the true plane, sampled every {servo.dt:g} s"
+                f"{follow}: {run.reason}.")
+    figures = shape_servo_figures(problem.shape, run, problem.names, servo,
+                                  problem.focal_value, context.figures_dir, context.problem_id)
+    return _ServoRecord(result, finding, (step,), tuple(figures))
+
+
 def solve_shape(problem: ShapeProblem, context: SolveContext) -> ProblemResult:
-    """Derive J of the line, moment or ellipse features and evaluate it (compute, record)."""
+    """Derive J of the line, moment or ellipse features, evaluate it, run ``[servo]``."""
     analysis = (_line_analysis(problem) if problem.shape == "line"
                 else _moment_analysis(problem))
     null = numeric_null_space(analysis.J_value)
@@ -293,28 +326,18 @@ def solve_shape(problem: ShapeProblem, context: SolveContext) -> ProblemResult:
                 "the evaluation point."]
     findings += [f"reference {r.name}: {'agrees' if r.agrees else 'disagrees'} — {r.detail}"
                  for r in references]
-    figures = []
-    run = None
+    steps = _steps(problem, analysis, null.rank)
+    figures: list[Figure] = []
     if problem.servo is not None:
-        try:
-            run = run_shape_servo(problem.shape, problem.names, problem.servo,
-                                  problem.focal_value, analysis.features, problem.desired_depth)
-        except (ModelError, SimulationDivergedError) as exc:   # an outcome; J still stands
-            results["servo"] = {"converged": False, "reason": str(exc)}
-            findings.append(f"Servo: the simulation failed ({exc}); no figures.")
-    if run is not None:
-        results["servo"] = shape_servo_result(run)
-        findings.append(f"Servo on {', '.join(problem.names)}: {run.reason}; fitted decay rate "
-                        f"{results['servo']['decay_rate']:.4g} 1/s for the commanded "
-                        f"{run.gain:g} 1/s; camera path "
-                        f"{results['servo']['camera_path_length']:.3g} m.")
-        figures = shape_servo_figures(run, problem.names, context.figures_dir,
-                                      context.problem_id)
+        record = _servo_record(problem, problem.servo, analysis, context)
+        results["servo"] = record.result
+        findings.append(record.finding)
+        steps += list(record.steps)
+        figures += list(record.figures)
     spec = problem.spec
     return ProblemResult(id=context.problem_id, kind="interaction-matrix", title=spec.title,
                          spec=spec.source, results=results, findings=findings,
-                         references=references, steps=_steps(problem, analysis, null.rank),
-                         figures=figures,
+                         references=references, steps=steps, figures=figures,
                          statement=spec.statement,
                          summary=f"{problem.shape}: rank {null.rank}, nullity {null.nullity}")
 
