@@ -54,12 +54,12 @@ import sympy as sp
 from numpy.typing import ArrayLike
 
 from armkit.errors import ModelError
-from armkit.symbolic.budgets import INTERACTION_TIDY
 
 MOMENT_FEATURES = ("area", "xg", "yg", "alpha", "an", "xn", "yn", "px", "py")
 """Named moment features (besides ``mIJ``, ``muIJ`` and ``nIJ``)."""
 _INDEXED = re.compile(r"^(m|mu|n)(\d)(\d)$")
 _FACTOR_OPS = 40
+_CANCEL_OPS = 160   # cancel costs ~0.3 s per entry of this size; larger ones stay as given
 MAX_ORDER = 5
 """Highest order of a moment feature (``mIJ``/``muIJ``/``nIJ`` with I + J <= 5)."""
 
@@ -268,8 +268,8 @@ class MomentFeatures:
     L : sympy.Matrix, shape (K, 6)
         The interaction matrices of those moments, in ``m_ij``, ``A, B, C`` and λ.
     J : sympy.Matrix, shape (m, 6)
-        ``gradient * L`` (chain rule); an entry is put over a common denominator when that
-        is cheap (:data:`armkit.symbolic.budgets.INTERACTION_TIDY`), else kept as a sum.
+        ``gradient * L`` (chain rule); an entry of at most 160 operations is put over a
+        common denominator (at most 40: also factored), a larger one is kept as a sum.
     order : int
         The moments the features use go up to this order; ``L`` uses one more.
     """
@@ -330,7 +330,7 @@ def _compact(entry: sp.Expr) -> sp.Expr:
     size = sp.count_ops(entry)
     if size <= _FACTOR_OPS:
         return sp.factor(sp.cancel(entry))
-    return sp.cancel(entry) if INTERACTION_TIDY.allows(size) else entry
+    return sp.cancel(entry) if size <= _CANCEL_OPS else entry
 
 
 def moment_features(names: Sequence[str], symbols: MomentSymbols, compact: bool = True
