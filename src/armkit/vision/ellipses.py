@@ -105,10 +105,12 @@ def circle_ellipse(centre: ArrayLike, normal: ArrayLike, radius: float, focal: f
     Raises
     ------
     armkit.errors.ModelError
-        If the circle's plane passes through the camera centre, or the circle is not in
-        front of the camera.
+        If the normal is zero, the circle's plane passes through the camera centre, or the
+        circle is not in front of the camera.
     """
     P0, n = np.asarray(centre, dtype=float), np.asarray(normal, dtype=float)
+    if not np.linalg.norm(n) > 0:
+        raise ModelError("the circle's normal must be a nonzero vector")
     n = n / np.linalg.norm(n)
     d = float(n @ P0)
     if abs(d) <= 1e-12 * np.linalg.norm(P0):
