@@ -108,3 +108,18 @@ def test_line_following_decays_and_travels_along_the_line(tmp_path):
     assert servo["final_error"] < 0.06 * servo["initial_error"]
     dx, dy, _ = servo["camera_displacement"]
     assert abs(dx) > 0.25 and abs(dx) > 3 * abs(dy)   # along the line (world x)
+
+
+@pytest.mark.parametrize("bounds, left", [("[-0.5, 0.5, -0.5, 0.5]", False),
+                                          ("[-0.1, 0.1, -0.1, 0.1]", True)])
+def test_shape_servo_reports_the_object_leaving_the_image(tmp_path, bounds, left):
+    """[camera] image with a moment servo: the polygon's exit from the image is reported."""
+    from armkit.spec import resolve_builtin
+
+    text = resolve_builtin("vision/moments-servo")[0].read_text(encoding="utf-8")
+    text = text.replace("image = [-0.5, 0.5, -0.5, 0.5]", f"image = {bounds}")
+    text = text.replace('moments = ["xn", "yn", "an", "px", "py", "alpha"]',
+                        'moments = ["area", "xg", "yg"]').replace("T = 6.0", "T = 0.4")
+    fov = _solve(text, tmp_path)["servo"]["fov"]
+    assert fov["left_image"] is left
+    assert (fov["first_exit_time"] == 0.0) is left

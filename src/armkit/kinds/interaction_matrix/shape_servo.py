@@ -180,6 +180,18 @@ def _image_outline(shape: str, obj: Mapping[str, Any], T: np.ndarray, focal: flo
     return e.centre + (np.column_stack([np.cos(a), np.sin(a)]) * np.sqrt(w)) @ V.T
 
 
+def image_exits(shape: str, run: FeatureServoRun, settings: ShapeServo, focal: float,
+                bounds: tuple[float, float, float, float]) -> dict[str, Any]:
+    """Return whether the outline (polygon or ellipse) left the image, and first when."""
+    umin, umax, vmin, vmax = bounds
+    for k, T in enumerate(run.poses):
+        outline = _image_outline(shape, settings.obj, T, focal)
+        if outline is None or (np.any(outline[:, 0] < umin) or np.any(outline[:, 0] > umax)
+                               or np.any(outline[:, 1] < vmin) or np.any(outline[:, 1] > vmax)):
+            return {"left_image": True, "first_exit_time": float(run.t[k])}
+    return {"left_image": False, "first_exit_time": None}
+
+
 def _image_figure(plt, shape: str, run: FeatureServoRun, settings: ShapeServo, focal: float,
                   directory: Path, problem_id: str) -> Figure:
     fig, ax = plt.subplots(figsize=(5.0, 4.2))
@@ -246,5 +258,6 @@ def shape_servo_figures(shape: str, run: FeatureServoRun, names: tuple[str, ...]
     return [_image_figure(plt, shape, run, settings, focal, directory, problem_id)] + paths
 
 
-__all__ = ["SHAPE_SERVO_KEYS", "ShapeServo", "feature_of_pose", "in_camera", "read_shape_servo",
+__all__ = ["SHAPE_SERVO_KEYS", "ShapeServo", "feature_of_pose", "image_exits", "in_camera",
+           "read_shape_servo",
            "run_shape_servo", "shape_servo_figures", "shape_servo_result"]

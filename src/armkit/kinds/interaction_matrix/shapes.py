@@ -19,8 +19,10 @@ import sympy as sp
 from armkit.errors import ModelError, SimulationDivergedError
 from armkit.kinds.base import SolveContext
 from armkit.kinds.compare import compare_claim, compare_numeric
+from armkit.kinds.interaction_matrix.comparison import read_bounds
 from armkit.kinds.interaction_matrix.shape_servo import (
     ShapeServo,
+    image_exits,
     read_shape_servo,
     run_shape_servo,
     shape_servo_figures,
@@ -88,6 +90,7 @@ class ShapeProblem:
     desired_area: float | None
     stated: Mapping[str, Any]
     servo: ShapeServo | None = None
+    bounds: tuple[float, float, float, float] | None = None
 
 
 def _object(shape: str, evaluate: Table) -> dict[str, Any]:
@@ -188,7 +191,7 @@ def read_shape(spec: Spec, shape: str, focal: sp.Expr, focal_value: float) -> Sh
     return ShapeProblem(spec, shape, focal, focal_value, names, obj,
                         evaluate.number("desired_depth", None, positive=True),
                         evaluate.number("desired_area", None, positive=True), stated,
-                        read_shape_servo(spec, shape))
+                        read_shape_servo(spec, shape), read_bounds(spec.table("camera")))
 
 
 @dataclass(frozen=True)
@@ -298,6 +301,12 @@ def _servo_record(problem: ShapeProblem, servo: ShapeServo, analysis: ShapeAnaly
     finding = (f"Servo on {', '.join(problem.names)}: {run.reason}; fitted decay rate "
                f"{result['decay_rate']:.4g} 1/s for the commanded {run.gain:g} 1/s; camera "
                f"path {result['camera_path_length']:.3g} m.")
+    if problem.bounds is not None and problem.shape != "line":
+        result["fov"] = image_exits(problem.shape, run, servo, problem.focal_value,
+                                    problem.bounds)
+        first = result["fov"]["first_exit_time"]
+        finding += (f" The object left the image at {first:.3g} s." if first is not None
+                    else " The object stayed in the image.")
     follow = f", ξ_f = {list(servo.follow)}" if servo.follow is not None else ""
     step = Step("Servo", f"Law ξ = −k J⁺ e + (I − J⁺J) ξ_f with k = {run.gain:g} 1/s, J at "
                 f"the current features with the true plane, sampled every {servo.dt:g} s"
