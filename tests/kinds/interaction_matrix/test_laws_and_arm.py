@@ -75,3 +75,55 @@ def test_bad_servo_keys_are_located(name, old, new, match):
     """Bad laws, bounds, joint vectors and limits are located errors at read time."""
     with pytest.raises(SpecError, match=match):
         read(parse_spec(_builtin_text(name, **{old: new}), "bad.toml"))
+
+
+PLANAR_ARM = """armkit = 1
+kind = "interaction-matrix"
+[params]
+lambda = 1.0
+[robot]
+[[robot.planar]]
+joint = "R"
+length = 0.4
+[[robot.planar]]
+joint = "R"
+length = 0.4
+[[robot.planar]]
+joint = "R"
+length = 0.4
+[[robot.planar]]
+joint = "R"
+length = 0.4
+[camera]
+focal = "lambda"
+[camera.mount]
+rpy = [1.5707963267948966, 0.0, 1.5707963267948966]
+[features]
+points = 2
+feature = "points"
+[evaluate]
+u = [-0.1, 0.1]
+v = [0.0, 0.0]
+Z = [1.0, 1.0]
+[servo]
+points = [[2.1034, 1.1267, 0.0], [2.1555, 1.4047, 0.05]]
+q_goal = [0.3, 0.4, -0.3, 0.2]
+q0 = [0.35, 0.35, -0.25, 0.25]
+T = 3.0
+dt = 0.02
+limit_gain = 2.0
+[limits]
+q_min = [-0.7, -0.6, -1.3, -0.8]
+q_max = [1.3, 1.4, 0.7, 1.2]
+"""
+
+
+def test_planar_redundant_arm_through_the_spec():
+    """A planar 4R arm read from the spec: the camera sees the points and the servo converges."""
+    from armkit.vision.eye_in_hand import simulate_eye_in_hand
+
+    problem = read(parse_spec(PLANAR_ARM, "arm.toml"))
+    assert problem.arm is not None and problem.servo is None
+    run = simulate_eye_in_hand(problem.arm)
+    assert run.error_norm[-1] < 0.1 * run.error_norm[0]
+    assert not run.limit_active.any()
