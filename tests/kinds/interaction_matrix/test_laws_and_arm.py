@@ -59,6 +59,7 @@ def test_puma_eye_in_hand(tmp_path):
     assert arm["final_joint_error"] < 0.02
     assert arm["limit_active_samples"] == 0
     assert np.asarray(arm["q_final"]).shape == (6,)
+    assert arm["fov"]["left_image"] is False
 
 
 @pytest.mark.parametrize("name, old, new, match", [

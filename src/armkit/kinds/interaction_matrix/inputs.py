@@ -108,6 +108,7 @@ class InteractionProblem:
     stated: StatedAnswers
     comparison: ComparisonSettings | None = None  # [servo] compare / [camera] image
     arm: EyeInHandSettings | None = None       # eye-in-hand run with a [robot]
+    bounds: tuple[float, float, float, float] | None = None   # [camera] image
 
     def with_quick_servo(self) -> InteractionProblem:
         """Return a copy whose IBVS run has at most :data:`QUICK_SERVO_SAMPLES` samples.
@@ -396,4 +397,4 @@ def read(spec: Spec) -> InteractionProblem | ShapeProblem:
                   else None)
     stated = _stated(reference, names, known, values, feature.size)
     return InteractionProblem(spec, symbols, feature, compiled, focal, constants, u, v, Z,
-                              candidates, servo, names, stated, comparison, arm)
+                              candidates, servo, names, stated, comparison, arm, bounds)

@@ -151,7 +151,7 @@ def _run_extras(problem: InteractionProblem, context: SolveContext) -> _Extras:
 def _record_extras(problem: InteractionProblem, outcome: ServoOutcome | None, extras: _Extras,
                    results: dict[str, Any], findings: list[str]) -> None:
     """Add the FOV report, the comparison and the eye-in-hand run to results and findings."""
-    bounds = problem.comparison.bounds if problem.comparison is not None else None
+    bounds = problem.bounds
     if outcome is not None and outcome.run is not None and bounds is not None:
         fov = fov_result(outcome.run.t, outcome.run.image, bounds)
         results["servo"] = {**results["servo"], "fov": fov}
@@ -165,6 +165,13 @@ def _record_extras(problem: InteractionProblem, outcome: ServoOutcome | None, ex
     if extras.arm is not None and problem.arm is not None:
         results["eye_in_hand"] = arm_result(extras.arm, problem.arm)
         findings.append(arm_finding(results["eye_in_hand"]))
+        if problem.bounds is not None:
+            fov = fov_result(extras.arm.t, extras.arm.image, problem.bounds)
+            results["eye_in_hand"]["fov"] = fov
+            findings.append("Eye-in-hand field of view: " + (
+                f"points {fov['points_left_image']} left the image (first at "
+                f"{fov['first_exit_time']:.3g} s)." if fov["left_image"]
+                else "every point stayed in the image."))
     elif extras.arm_failure:
         results["eye_in_hand"] = {"failed": extras.arm_failure}
         findings.append(f"Eye-in-hand: the run failed ({extras.arm_failure}); no figures.")
@@ -179,8 +186,8 @@ def _extra_figures(problem: InteractionProblem, extras: _Extras, context: SolveC
     if extras.arm is not None:
         from armkit.kinds.interaction_matrix.comparison_plots import arm_figures
 
-        bounds = problem.comparison.bounds if problem.comparison is not None else None
-        figures += arm_figures(extras.arm, bounds, context.figures_dir, context.problem_id)
+        figures += arm_figures(extras.arm, problem.bounds, context.figures_dir,
+                               context.problem_id)
     return figures
 
 
