@@ -15,8 +15,18 @@ import numpy as np
 import sympy as sp
 
 from armkit.errors import MissingValueError, ModelError, PhysicalValueError
+from armkit.kinds.interaction_matrix.arm import read_arm
+from armkit.kinds.interaction_matrix.comparison import (
+    COMPARISON_KEYS,
+    ComparisonSettings,
+    read_bounds,
+    read_comparison,
+)
+from armkit.kinds.interaction_matrix.poses import read_pose
+from armkit.kinds.interaction_matrix.shapes import SHAPES, ShapeProblem, read_shape
 from armkit.spec.document import Spec, Table
-from armkit.vision.camera import points_in_camera, pose, rotation_from_rpy, rotation_look_at
+from armkit.vision.camera import points_in_camera
+from armkit.vision.eye_in_hand import EyeInHandSettings
 from armkit.vision.features import (
     CompiledFeature,
     Feature,
@@ -36,11 +46,10 @@ from armkit.vision.ibvs import (
 )
 
 TOP_KEYS = ("armkit", "kind", "title", "statement", "symbols", "positive", "params",
-            "camera", "features", "evaluate", "servo", "reference")
+            "camera", "features", "evaluate", "servo", "reference", "robot", "limits")
 SERVO_KEYS = ("points", "initial", "desired", "gain", "interaction", "depth", "depth_gain",
               "depth_initial", "excitation", "T", "dt", "tolerance", "stop_when_converged",
-              "secondary")
-POSE_KEYS = ("position", "rpy", "look_at", "roll", "up")
+              "secondary", *COMPARISON_KEYS)
 REFERENCE_KEYS = ("J", "J_value", "null_motions", "rank", "nullity", "nullity_at_least")
 MAX_POINTS = 12
 MAX_SERVO_STEPS = 200_000
@@ -97,12 +106,18 @@ class InteractionProblem:
     servo: ServoSettings | None
     names: Mapping[str, sp.Basic]              # every name an expression may use
     stated: StatedAnswers
+    comparison: ComparisonSettings | None = None  # [servo] compare / [camera] image
+    arm: EyeInHandSettings | None = None       # eye-in-hand run with a [robot]
+    bounds: tuple[float, float, float, float] | None = None   # [camera] image
 
     def with_quick_servo(self) -> InteractionProblem:
         """Return a copy whose IBVS run has at most :data:`QUICK_SERVO_SAMPLES` samples.
 
         What ``armkit solve --quick`` solves: ``dt`` becomes ``max(dt, T / 400)``.
         """
+        if self.arm is not None:
+            dt = max(self.arm.dt, self.arm.duration / QUICK_SERVO_SAMPLES)
+            return replace(self, arm=replace(self.arm, dt=dt))
         if self.servo is None:
             return self
         dt = max(self.servo.dt, self.servo.duration / QUICK_SERVO_SAMPLES)
@@ -150,7 +165,8 @@ def _feature(features: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basi
              known: set) -> Feature:
     raw = features.raw("feature", "barycenter")
     if isinstance(raw, str):
-        choice = features.string("feature", "barycenter", choices=("points", "barycenter"))
+        choice = features.string("feature", "barycenter",
+                                 choices=("points", "barycenter", *SHAPES))
         return points_feature(symbols) if choice == "points" else barycenter_feature(symbols)
     expressions = features.expr_vector("feature", names)
     if not expressions:
@@ -163,26 +179,6 @@ def _feature(features: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basi
     for e in expressions:
         _need_values(features, "feature", e, known, "the feature")
     return feature
-
-
-def _pose(table: Table, what: str) -> np.ndarray:
-    table.check_keys(POSE_KEYS)
-    position = table.vector("position", length=3)
-    if "rpy" in table and "look_at" in table:
-        raise table.error("look_at", f"{what}: give either rpy or look_at, not both")
-    try:
-        if "look_at" in table:
-            R = rotation_look_at(position, table.vector("look_at", length=3),
-                                 table.vector("up", np.array([0.0, -1.0, 0.0]), length=3),
-                                 table.number("roll", 0.0))
-        else:
-            for key in ("roll", "up"):
-                if key in table:
-                    raise table.error(key, f"{table.where(key)} only goes with look_at")
-            R = rotation_from_rpy(table.vector("rpy", np.zeros(3), length=3))
-    except ModelError as exc:
-        raise table.error("look_at", f"{what}: {exc}") from None
-    return pose(position, R)
 
 
 def _secondary(servo: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basic],
@@ -214,8 +210,8 @@ def _servo(spec: Spec, symbols: ImageSymbols, compiled: CompiledFeature,
     servo.check_keys(SERVO_KEYS)
     n = symbols.n
     points = servo.matrix("points", shape=(n, 3))
-    initial = _pose(servo.table("initial", required=True), "[servo.initial]")
-    desired = _pose(servo.table("desired", required=True), "[servo.desired]")
+    initial = read_pose(servo.table("initial", required=True), "[servo.initial]")
+    desired = read_pose(servo.table("desired", required=True), "[servo.desired]")
     for key, T in (("initial", initial), ("desired", desired)):
         Z = points_in_camera(T, points)[:, 2]
         if np.any(Z <= 0):
@@ -358,7 +354,7 @@ def _stated(reference: Table, names: Mapping[str, sp.Basic], known: set,
         nullity_at_least=reference.integer("nullity_at_least", None, minimum=0))
 
 
-def read(spec: Spec) -> InteractionProblem:
+def read(spec: Spec) -> InteractionProblem | ShapeProblem:
     """Read and check every kind-specific key of ``spec``, ``[reference]`` included.
 
     Cheap: no derivation and no simulation (``armkit check`` stops here).
@@ -370,8 +366,12 @@ def read(spec: Spec) -> InteractionProblem:
     """
     spec.table().check_keys(TOP_KEYS)
     camera = spec.table("camera", required=True)
-    camera.check_keys(("focal",))
+    camera.check_keys(("focal", "image", "mount"))
     features = spec.table("features", required=True)
+    shape = features.raw("feature", None)
+    if isinstance(shape, str) and shape in SHAPES:
+        focal_expr, focal_value = _focal(spec, camera)
+        return read_shape(spec, shape, focal_expr, focal_value)
     features.check_keys(("points", "feature"))
     n = features.integer("points", minimum=1, maximum=MAX_POINTS)
     symbols, focal, names, constants = _image_model(spec, camera, n)
@@ -387,7 +387,14 @@ def read(spec: Spec) -> InteractionProblem:
     _check_finite_at_point(evaluate, compiled, u, v, Z)
     reference = spec.table("reference")
     reference.check_keys(REFERENCE_KEYS)
-    servo = _servo(spec, symbols, compiled, names, constants, known, focal)
+    bounds = read_bounds(camera)
+    if "mount" in camera and "robot" not in spec.data:
+        raise camera.error("mount", "[camera.mount] places the camera on an arm's tip: it "
+                           "needs a [robot]")
+    arm = read_arm(spec, camera, focal) if "robot" in spec.data else None
+    servo = None if arm else _servo(spec, symbols, compiled, names, constants, known, focal)
+    comparison = (read_comparison(spec.table("servo"), bounds) if servo is not None
+                  else None)
     stated = _stated(reference, names, known, values, feature.size)
     return InteractionProblem(spec, symbols, feature, compiled, focal, constants, u, v, Z,
-                              candidates, servo, names, stated)
+                              candidates, servo, names, stated, comparison, arm, bounds)
