@@ -15,6 +15,7 @@ Conventions (symbols, units, DH form, planar angles): ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from armkit import notebook  # noqa: E402,I001  (registers the notebook renderers)
 from armkit.analysis.cartesian.inertia import CartesianInertia, cartesian_inertia
 from armkit.app import solve_spec as solve
 from armkit.errors import ArmkitError, ModelError, SpecError
@@ -42,6 +43,6 @@ __all__ = [
     "DynamicCoefficients", "EquationsOfMotion", "ModelError", "PlanarBody", "PlanarLink",
     "ProblemResult", "Robot", "SkewCheck", "SolveContext", "Spec", "SpecError", "__version__",
     "cartesian_inertia", "compile_dynamics", "derive_dynamics", "dh_chain",
-    "dynamic_coefficients", "load_spec", "numeric_function", "parse_spec", "planar_bodies",
-    "planar_chain", "robot_from_spec", "solve",
+    "dynamic_coefficients", "load_spec", "notebook", "numeric_function", "parse_spec",
+    "planar_bodies", "planar_chain", "robot_from_spec", "solve",
 ]

@@ -25,6 +25,7 @@ For safety an existing DIR is replaced only when it is empty or an earlier armki
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -139,7 +140,8 @@ def solve_spec(spec: Spec | str | Path, context: SolveContext | None = None) -> 
     if context is None:
         context = SolveContext(problem_id=spec.path.stem if spec.path else "problem",
                                output_dir=Path(tempfile.mkdtemp(prefix="armkit-")))
-    return solve_read(read, context)
+    result = solve_read(read, context)
+    return dataclasses.replace(result, output_dir=str(context.output_dir))
 
 
 def solve_read(read: ReadSpec, context: SolveContext) -> ProblemResult:

@@ -14,6 +14,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import sympy as sp
 
+from armkit.display import RichDisplay
 from armkit.symbolic.budgets import LATEX_EXPORT
 
 
@@ -31,6 +32,110 @@ class Figure:
 
     path: str
     caption: str
+
+
+@dataclass(frozen=True, eq=False)
+class Layer:
+    """One drawn element of an :class:`Animation`.
+
+    Parameters
+    ----------
+    label : str
+        Legend text.
+    points : ndarray, shape (F, P, 2) or (P, 2)
+        The element's points at each of the ``F`` frames, or once for a static element,
+        in the animation's axis units.
+    style : {"line", "markers", "circle"}
+        A polyline (an arm, a path, a sensor ray), separate markers (image features), or
+        circles given as rows ``(x, y, r)`` (obstacles; ``points`` then has 3 columns).
+    color : str
+        A Matplotlib colour.
+    """
+
+    label: str
+    points: np.ndarray
+    style: str = "line"
+    color: str = "tab:blue"
+
+    def __post_init__(self) -> None:
+        """Keep a read-only float copy of the points."""
+        points = np.array(self.points, dtype=float)
+        points.setflags(write=False)
+        object.__setattr__(self, "points", points)
+
+    @property
+    def animated(self) -> bool:
+        """True when the element changes from frame to frame."""
+        return self.points.ndim == 3
+
+    def at(self, frame: int) -> np.ndarray:
+        """Return the element's points at ``frame``."""
+        return self.points[frame] if self.animated else self.points
+
+
+@dataclass(frozen=True, eq=False)
+class Animation(RichDisplay):
+    """A simulation as frames of a 2-D scene (an arm moving, features in the image plane).
+
+    Kinds record one for every simulation they run; a notebook shows it with a slider
+    over time (:mod:`armkit.notebook`). Frames are the simulation's own samples (a
+    subset at most :data:`MAX_FRAMES` long), never interpolated.
+
+    Parameters
+    ----------
+    title : str
+    t : ndarray, shape (F,)
+        Time of each frame [s].
+    layers : sequence of Layer
+    xlabel, ylabel : str
+        Axis labels with units.
+    equal_aspect : bool
+        Draw with equal axis scales (workspaces; image planes).
+    """
+
+    title: str
+    t: np.ndarray
+    layers: Sequence[Layer]
+    xlabel: str = "x [m]"
+    ylabel: str = "y [m]"
+    equal_aspect: bool = True
+
+    def __post_init__(self) -> None:
+        """Check that every animated layer has one entry per frame; store read-only."""
+        t = np.array(self.t, dtype=float).reshape(-1)
+        t.setflags(write=False)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "layers", tuple(self.layers))
+        for layer in self.layers:
+            if layer.animated and layer.points.shape[0] != t.size:
+                raise ValueError(f"layer {layer.label!r} has {layer.points.shape[0]} frames, "
+                                 f"the animation {t.size}")
+
+    @property
+    def frames(self) -> int:
+        """Number of frames."""
+        return int(self.t.size)
+
+
+MAX_FRAMES = 150
+"""Most frames an :class:`Animation` keeps (every k-th sample of a longer simulation)."""
+
+
+def frame_indices(samples: int, limit: int = MAX_FRAMES) -> np.ndarray:
+    """Return the sample indices an animation of ``samples`` samples shows (first and last kept).
+
+    Examples
+    --------
+    >>> frame_indices(5).tolist()
+    [0, 1, 2, 3, 4]
+    >>> idx = frame_indices(1001, 150); int(idx[0]), int(idx[-1]), len(idx) <= 150
+    (0, 1000, True)
+    """
+    if samples <= limit:
+        return np.arange(samples)
+    step = int(np.ceil((samples - 1) / (limit - 1)))
+    index = np.arange(0, samples, step)
+    return index if index[-1] == samples - 1 else np.append(index, samples - 1)
 
 
 @dataclass(frozen=True)
@@ -58,7 +163,7 @@ class Reference:
 
 
 @dataclass(frozen=True)
-class ProblemResult:
+class ProblemResult(RichDisplay):
     """Everything a problem kind produces for one spec (frozen: build it once).
 
     ``results`` maps the result names of each kind (listed on its ``docs/*.md`` page, and
@@ -81,10 +186,13 @@ class ProblemResult:
     statement: str = ""
     summary: str = ""
     error: str = ""  # set (by armkit.app) when the problem could not be solved
+    animations: Sequence[Animation] = ()
+    output_dir: str = field(default="", compare=False, repr=False)
+    """The folder the figure paths are relative to (set by :func:`armkit.solve`)."""
 
     def __post_init__(self) -> None:
         """Store the sequences as tuples and the results read-only (no later edits)."""
-        for name in ("findings", "references", "steps", "figures"):
+        for name in ("findings", "references", "steps", "figures", "animations"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         object.__setattr__(self, "results", MappingProxyType(dict(self.results)))
 

@@ -18,6 +18,7 @@ from functools import lru_cache
 
 import sympy as sp
 
+from armkit.display import RichDisplay
 from armkit.model.dynamics import EquationsOfMotion
 from armkit.symbolic.budgets import COEFFICIENT_GROUPING
 from armkit.symbolic.trig import collect_trig
@@ -48,7 +49,7 @@ class CoefficientsUnavailable(ValueError):
 
 
 @dataclass(frozen=True, eq=False)
-class DynamicCoefficients:
+class DynamicCoefficients(RichDisplay):
     """The dynamic coefficients of a model.
 
     Attributes

@@ -10,6 +10,7 @@ from functools import cached_property
 
 import sympy as sp
 
+from armkit.display import RichDisplay
 from armkit.model.kinematics import time_derivative
 from armkit.model.robot import Robot
 from armkit.symbolic.budgets import SYMBOLIC_SKEW_CHECK
@@ -32,7 +33,7 @@ class SkewCheck:
 
 
 @dataclass(frozen=True, eq=False)
-class EquationsOfMotion:
+class EquationsOfMotion(RichDisplay):
     """The dynamic model of a robot, all SymPy (build with :func:`derive_dynamics`).
 
     Attributes

@@ -16,6 +16,7 @@ from typing import Literal, Mapping, Sequence
 
 import sympy as sp
 
+from armkit.display import RichDisplay
 from armkit.errors import ModelError, PhysicalValueError
 from armkit.model.phasor import Phasors
 from armkit.model.symbols import as_expr, joint_symbols, t
@@ -55,7 +56,7 @@ class Body:
 
 
 @dataclass(frozen=True, eq=False)
-class Robot:
+class Robot(RichDisplay):
     """An immutable robot model.
 
     Build it with :func:`planar_chain`, :func:`dh_chain`, :func:`planar_bodies` or

@@ -33,6 +33,7 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
+from armkit.display import RichDisplay
 from armkit.errors import MissingValueError
 from armkit.numeric.cache import cache_dir, write_atomic
 
@@ -311,7 +312,7 @@ class _OneStateKernel(Protocol):
 
 
 @dataclass(frozen=True, eq=False)
-class CompiledFunction:
+class CompiledFunction(RichDisplay):
     """A compiled, batched matrix function (build with :func:`compile_matrix`).
 
     Call ``f(x1, x2, ...)``; each ``xk`` has shape ``batch + (len(inputs[k]),)`` and the

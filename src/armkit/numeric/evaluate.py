@@ -17,6 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import sympy as sp
 
+from armkit.display import RichDisplay
 from armkit.model.equations import EquationsOfMotion
 from armkit.model.kinematics import geometric_jacobian, time_derivative
 from armkit.numeric.cache import cached_dynamics, content_key
@@ -83,7 +84,7 @@ class NumericDynamics:
 
 
 @dataclass(frozen=True)
-class CompiledDynamics:
+class CompiledDynamics(RichDisplay):
     """Compiled M(q), c(q, dq), g(q), S(q, dq), u(q, dq, ddq), tip J(q) and J̇(q, dq).
 
     Built by :func:`compile_dynamics`; every function is a

@@ -29,6 +29,7 @@ from typing import Literal
 
 import sympy as sp
 
+from armkit.display import RichDisplay
 from armkit.model.dynamics import EquationsOfMotion, derive_dynamics
 from armkit.model.kinematics import task_jacobian, tip_position
 from armkit.model.robot import Robot
@@ -46,7 +47,7 @@ MAX_SYMBOLIC_JOINTS = 3
 
 
 @dataclass(frozen=True, eq=False)
-class CartesianInertia:
+class CartesianInertia(RichDisplay):
     r"""The symbolic Cartesian inertia of a robot (build it with :func:`cartesian_inertia`).
 
     Attributes

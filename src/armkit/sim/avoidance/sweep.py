@@ -22,6 +22,7 @@ from typing import Callable, Literal
 
 import numpy as np
 
+from armkit.display import RichDisplay
 from armkit.errors import ArmkitError
 from armkit.sim.avoidance.episodes import simulate_batch
 from armkit.sim.avoidance.metrics import EpisodeMetrics, aggregate
@@ -145,7 +146,7 @@ def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Ch
 
 
 @dataclass(frozen=True)
-class SweepReport:
+class SweepReport(RichDisplay):
     """Outcome of :func:`run_sweep`."""
 
     sweep: str
