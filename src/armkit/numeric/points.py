@@ -7,7 +7,7 @@ flange and the tip), starting at the base origin.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, Mapping
 
 import numpy as np
 import sympy as sp
@@ -16,8 +16,11 @@ from armkit.model.robot import Robot
 from armkit.numeric.evaluate import numeric_function
 
 
-def chain_points(robot: Robot) -> Callable[[np.ndarray], np.ndarray]:
+def chain_points(robot: Robot, params: Mapping[sp.Symbol, float] | None = None
+                 ) -> Callable[[np.ndarray], np.ndarray]:
     """Return ``f(q)`` with shape ``batch + (P, 3)``: base origin, then the robot's points [m].
+
+    ``params`` (default: the robot's own) give the lengths their numbers.
 
     Raises
     ------
@@ -33,7 +36,8 @@ def chain_points(robot: Robot) -> Callable[[np.ndarray], np.ndarray]:
     """
     columns = [sp.zeros(3, 1), *(sp.Matrix(point) for point in robot.points.values())]
     matrix = sp.Matrix.hstack(*columns).T
-    f = numeric_function(matrix, [robot.q], params=robot.params, what="the arm's points")
+    values = {**robot.params, **(params or {})}
+    f = numeric_function(matrix, [robot.q], params=values, what="the arm's points")
 
     def points(q: np.ndarray) -> np.ndarray:
         return np.asarray(f(np.asarray(q, dtype=float)), dtype=float)

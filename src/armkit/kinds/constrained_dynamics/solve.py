@@ -17,11 +17,13 @@ import sympy as sp
 from armkit.analysis.constrained.constraints import Constraints, holonomic_constraints
 from armkit.analysis.constrained.numeric import ConstrainedModel, NumericConstraints
 from armkit.analysis.constrained.study import Study, study
-from armkit.errors import ModelError, SingularConfigurationError
+from armkit.errors import MissingValueError, ModelError, SingularConfigurationError
+from armkit.kinds.animations import arm_animation
 from armkit.kinds.base import SolveContext
 from armkit.kinds.constrained_dynamics.inputs import ConstrainedInputs, Evaluation
 from armkit.kinds.constrained_dynamics.references import compare_references
 from armkit.kinds.constrained_dynamics.simulation import (
+    Runs,
     simulate,
     simulation_findings,
     simulation_results,
@@ -29,7 +31,7 @@ from armkit.kinds.constrained_dynamics.simulation import (
 from armkit.kinds.constrained_dynamics.steps import det_summary
 from armkit.kinds.constrained_dynamics.steps import steps as derivation_steps
 from armkit.model.dynamics import derive_dynamics
-from armkit.results import ProblemResult, Reference
+from armkit.results import Animation, ProblemResult, Reference
 
 NAME = "constrained-dynamics"
 ON_MANIFOLD = 1e-9
@@ -192,8 +194,24 @@ def solve(inputs: ConstrainedInputs, context: SolveContext) -> ProblemResult:
     figures = [manifold_figure(st, context)] if len(st.samples) >= MAP_SAMPLES else []
     if runs is not None:
         figures.extend(simulation_figures(runs, context))
+    animations = _animations(inputs, st, runs)
     spec = inputs.spec
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          statement=spec.statement, results=results, findings=findings,
                          references=list(references), steps=derivation_steps(st),
-                         figures=figures, summary=summary(st.constraints, st, references))
+                         figures=figures, summary=summary(st.constraints, st, references),
+                         animations=animations)
+
+
+def _animations(inputs: ConstrainedInputs, st: Study, runs: Runs | None) -> tuple[Animation, ...]:
+    """Return the constrained motion of the arm (reduced and multiplier routes) to animate."""
+    if runs is None or inputs.robot is None:
+        return ()
+    histories = {"reduced dynamics": runs.reduced.q}
+    if runs.multipliers.q.shape == runs.reduced.q.shape:
+        histories["Lagrange multipliers"] = runs.multipliers.q
+    try:
+        return (arm_animation(inputs.robot, "constrained motion", runs.reduced.t, histories,
+                              params=st.values),)
+    except MissingValueError:  # no numbers for the lengths: the arm cannot be drawn
+        return ()

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
+from armkit.kinds.animations import image_animation
 from armkit.kinds.base import SolveContext
 from armkit.kinds.interaction_matrix.analysis import Analysis, analyze
 from armkit.kinds.interaction_matrix.figures import servo_figures
@@ -30,7 +32,7 @@ from armkit.kinds.interaction_matrix.servo import (
     servo_summary,
 )
 from armkit.kinds.interaction_matrix.steps import derivation_steps
-from armkit.results import Figure, ProblemResult, Reference
+from armkit.results import Animation, Figure, Layer, ProblemResult, Reference, frame_indices
 from armkit.vision.features import VELOCITY_NAMES
 
 NAME = "interaction-matrix"
@@ -91,6 +93,24 @@ def _figures(problem: InteractionProblem, outcome: ServoOutcome | None,
                          context.problem_id)
 
 
+def _animations(outcome: ServoOutcome | None) -> tuple[Animation, ...]:
+    """Return the image-plane motion of the IBVS run, and the camera's path seen from above."""
+    if outcome is None or outcome.run is None:
+        return ()
+    run = outcome.run
+    camera = run.poses[:, :3, 3]
+    index = frame_indices(len(run.t))
+    path = np.full((len(index), len(index), 2), np.nan)  # the path so far, NaN = not yet
+    for k in range(len(index)):
+        path[k, : k + 1] = camera[index[: k + 1], :2]
+    points = np.asarray(outcome.settings.points_world, dtype=float)[:, :2]
+    top = Animation(title="camera path (top view)", t=run.t[index],
+                    layers=(Layer("scene points", points, "markers", "tab:green"),
+                            Layer("camera", path, "line", "tab:blue")),
+                    xlabel="x [m]", ylabel="y [m]")
+    return (image_animation("IBVS image plane", run.t, run.image, run.desired_image), top)
+
+
 def _summary(analysis: Analysis, outcome: ServoOutcome | None) -> str:
     in_null = sum(c.in_null_space for c in analysis.candidates)
     return (f"rank {analysis.null.rank}, nullity {analysis.null.nullity}; "
@@ -129,7 +149,8 @@ def solve(problem: InteractionProblem, context: SolveContext) -> ProblemResult:
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          results=results, findings=findings, references=references,
                          steps=steps, figures=_figures(problem, outcome, context),
-                         statement=spec.statement, summary=_summary(analysis, outcome))
+                         statement=spec.statement, summary=_summary(analysis, outcome),
+                         animations=_animations(outcome))
 
 
 __all__ = ["NAME", "solve"]

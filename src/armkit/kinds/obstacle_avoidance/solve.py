@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from armkit.kinds import ProgressTask, SolveContext
+from armkit.kinds.animations import avoidance_animation
 from armkit.kinds.obstacle_avoidance.figures import draw_figures
 from armkit.kinds.obstacle_avoidance.inputs import AvoidanceInputs
 from armkit.kinds.obstacle_avoidance.references import (
@@ -118,7 +119,9 @@ def solve(inputs: AvoidanceInputs, context: SolveContext) -> ProblemResult:
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          results=results, findings=findings, references=references,
                          steps=steps, figures=figures, statement=spec.statement,
-                         summary=summary_line(scenario, sweep, references))
+                         summary=summary_line(scenario, sweep, references),
+                         animations=tuple(avoidance_animation(scenario, trajectory, name)
+                                          for name, trajectory in case.trajectories.items()))
 
 
 # ------------------------------------------------------------------------------------------

@@ -8,6 +8,10 @@ draw the figures, record the results and compare the stated answers
 
 from __future__ import annotations
 
+from typing import Sequence
+
+from armkit.errors import MissingValueError
+from armkit.kinds.animations import arm_animation
 from armkit.kinds.base import SolveContext
 from armkit.kinds.redundancy.analysis import Instant, evaluate, symbolic_minimum_norm
 from armkit.kinds.redundancy.inputs import RedundancyInputs
@@ -20,9 +24,9 @@ from armkit.kinds.redundancy.record import (
     simulation_results,
 )
 from armkit.kinds.redundancy.references import compare_all
-from armkit.kinds.redundancy.simulation import simulate
+from armkit.kinds.redundancy.simulation import Run, simulate
 from armkit.kinds.redundancy.steps import all_steps
-from armkit.results import Figure, ProblemResult, Reference
+from armkit.results import Animation, Figure, ProblemResult, Reference
 
 NAME = "redundancy"
 
@@ -51,7 +55,20 @@ def solve(inputs: RedundancyInputs, context: SolveContext) -> ProblemResult:
                          results=results, findings=list(findings), references=list(references),
                          steps=list(all_steps(inputs, models, instant, solution)),
                          figures=list(figures), statement=spec.statement,
-                         summary=summary(instant, references))
+                         summary=summary(instant, references),
+                         animations=_animations(inputs, runs))
+
+
+def _animations(inputs: RedundancyInputs, runs: Sequence[Run]) -> tuple[Animation, ...]:
+    """Return the arm under each method of ``[simulate]`` (one animation, every method)."""
+    if not runs:
+        return ()
+    t = runs[0].t
+    histories = {r.method: r.q for r in runs if r.q.shape[0] == t.size}
+    try:
+        return (arm_animation(inputs.robot, "redundancy resolution", t, histories),)
+    except MissingValueError:
+        return ()
 
 
 def summary(instant: Instant, references: tuple[Reference, ...]) -> str:

@@ -7,6 +7,7 @@ dynamic coefficients (:func:`armkit.sim.tracking.simulate_tracking`); the outcom
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
@@ -17,11 +18,13 @@ from armkit.control.parametric import ControllerFamily, ParametricModel, control
 from armkit.control.tracking import make_law
 from armkit.errors import MissingValueError, SimulationDivergedError
 from armkit.kinds import SolveContext
+from armkit.kinds.animations import arm_animation
 from armkit.kinds.tracking_comparison.figures import tracking_figures
 from armkit.kinds.tracking_comparison.inputs import SimulationSettings, TrackingInputs
 from armkit.model.equations import EquationsOfMotion
+from armkit.model.robot import Robot
 from armkit.numeric.evaluate import NumericDynamics
-from armkit.results import Figure, Step
+from armkit.results import Animation, Figure, Step
 from armkit.sim.tracking import TrackingCase, TrackingRun, perturbation_factors, simulate_tracking
 
 QUICK_T = 1.0
@@ -38,6 +41,7 @@ class SimulationReport:
     findings: tuple[str, ...]
     steps: tuple[Step, ...] = ()
     figures: tuple[Figure, ...] = ()
+    animations: tuple[Animation, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -71,7 +75,20 @@ def run_simulation(inputs: TrackingInputs, context: SolveContext, eom: Equations
                                 setup.findings + (f"Simulation not run: {exc}.",))
     finally:
         task.close()
-    return _report(runs, setup, sim.sampled, context)
+    report = _report(runs, setup, sim.sampled, context)
+    return dataclasses.replace(report, animations=_animations(eom.robot, runs))
+
+
+def _animations(robot: Robot, runs: Sequence[TrackingRun]) -> tuple[Animation, ...]:
+    """Return the arm under every law with the exact model, beside the desired motion."""
+    exact = [run for run in runs if run.model == "true" and run.diverged_at is None]
+    if not exact:
+        return ()
+    histories = {"desired": exact[0].q + exact[0].e, **{run.label: run.q for run in exact}}
+    try:
+        return (arm_animation(robot, "tracking with the exact model", exact[0].t, histories),)
+    except MissingValueError:  # a length without a number: the arm cannot be drawn
+        return ()
 
 
 def _setup(inputs: TrackingInputs, sim: SimulationSettings, context: SolveContext,

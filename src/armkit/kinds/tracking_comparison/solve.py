@@ -83,7 +83,8 @@ def solve(inputs: TrackingInputs, context: SolveContext) -> ProblemResult:
     return ProblemResult(id=context.problem_id, kind=NAME, title=inputs.spec.title,
                          spec=inputs.spec.source, statement=inputs.spec.statement,
                          results=results, findings=findings, references=references,
-                         steps=steps, figures=figures, summary=_summary(larger, references))
+                         steps=steps, figures=figures, summary=_summary(larger, references),
+                         animations=simulation.animations)
 
 
 def _results(general: GeneralDifference, instant: Instant, larger: list[str],
