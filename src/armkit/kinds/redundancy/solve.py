@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import numpy as np
+
 from armkit.errors import MissingValueError
 from armkit.kinds.animations import arm_animation
 from armkit.kinds.base import SolveContext
@@ -64,7 +66,8 @@ def _animations(inputs: RedundancyInputs, runs: Sequence[Run]) -> tuple[Animatio
     if not runs:
         return ()
     t = runs[0].t
-    histories = {r.method: r.q for r in runs if r.q.shape[0] == t.size}
+    histories: dict[str, np.ndarray] = {str(r.method): r.q for r in runs
+                                        if r.q.shape[0] == t.size}
     try:
         return (arm_animation(inputs.robot, "redundancy resolution", t, histories),)
     except MissingValueError:
