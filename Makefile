@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 RUNTIME := $(VENV)/.installed-runtime
 STAMP := $(VENV)/.installed
 
-.PHONY: install runtime run test test-fast quick bench fuzz lint browser clean
+.PHONY: install runtime run test test-fast quick bench fuzz lint browser notebooks clean
 
 # armkit and what it needs to run (about a minute): enough for `make run`
 runtime: $(RUNTIME)
@@ -55,6 +55,11 @@ lint: install
 	$(BIN)/ruff check src tests
 	$(BIN)/mypy src
 	$(BIN)/lint-imports
+
+# execute every tutorial of docs/notebooks/ on a real Jupyter kernel (nbclient + ipykernel);
+# fails on the first error; the executed copies go to armkit-out/notebooks/ (not committed)
+notebooks: install
+	$(BIN)/python -m armkit.notebook.run docs/notebooks armkit-out/notebooks
 
 fuzz: install
 	HYPOTHESIS_PROFILE=long $(BIN)/python -m pytest tests/fuzz -p no:cacheprovider

@@ -124,10 +124,12 @@ def problem_id(spec: Spec, taken: set[str]) -> str:
     return candidate
 
 
-def solve_spec(spec: Spec | str | Path, context: SolveContext | None = None) -> ProblemResult:
+def solve_spec(spec: Spec | str | Path, context: SolveContext | None = None, *,
+               quick: bool = False) -> ProblemResult:
     """Solve one spec (a :class:`~armkit.spec.Spec`, a file or a built-in name).
 
-    Figures go to a temporary folder when no context is given.
+    Figures go to a temporary folder when no context is given; ``quick`` shortens
+    simulations and sweeps as ``armkit solve --quick`` does (ignored with a context).
 
     Examples
     --------
@@ -139,7 +141,8 @@ def solve_spec(spec: Spec | str | Path, context: SolveContext | None = None) -> 
     read = read_spec(spec)
     if context is None:
         context = SolveContext(problem_id=spec.path.stem if spec.path else "problem",
-                               output_dir=Path(tempfile.mkdtemp(prefix="armkit-")))
+                               output_dir=Path(tempfile.mkdtemp(prefix="armkit-")),
+                               quick=quick)
     result = solve_read(read, context)
     return dataclasses.replace(result, output_dir=str(context.output_dir))
 

@@ -15,7 +15,9 @@ compiled functions with their shapes and sizes, a robot as a drawing, a sweep as
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
+
+import sympy as sp
 
 from armkit.analysis.cartesian.inertia import CartesianInertia
 from armkit.display import RichDisplay, register
@@ -32,9 +34,11 @@ from armkit.sim.avoidance.sweep import SweepReport
 class Drawing(RichDisplay):
     """A robot drawn at one configuration (displays itself in a notebook)."""
 
-    def __init__(self, robot: Robot, q: Sequence[float] | None = None) -> None:
+    def __init__(self, robot: Robot, q: Sequence[float] | None = None,
+                 params: Mapping[sp.Symbol, float] | None = None) -> None:
         self.robot = robot
         self.q = q
+        self.params = params
 
     def __repr__(self) -> str:
         return f"Drawing({self.robot.name!r}, q={self.q!r})"
@@ -50,9 +54,13 @@ class Gif(RichDisplay):
         return f"Gif({self.animation.title!r}, {self.animation.frames} frames)"
 
 
-def draw(robot: Robot, q: Sequence[float] | None = None) -> Drawing:
-    """Return a drawing of ``robot`` at ``q`` (default: every joint at zero)."""
-    return Drawing(robot, q)
+def draw(robot: Robot, q: Sequence[float] | None = None,
+         params: Mapping[sp.Symbol, float] | None = None) -> Drawing:
+    """Return a drawing of ``robot`` at ``q`` (default: every joint at zero).
+
+    ``params`` give lengths the robot leaves symbolic their numbers [m].
+    """
+    return Drawing(robot, q, params)
 
 
 def gif(animation: Animation) -> Gif:
@@ -79,7 +87,7 @@ def register_all() -> None:
     register(CartesianInertia, html, render.cartesian_inertia_html)
     register(SweepReport, html, render.sweep_html)
     register(Animation, html, animation_html)
-    register(Drawing, html, lambda d: render.robot_html(d.robot, d.q))
+    register(Drawing, html, lambda d: render.robot_html(d.robot, d.q, d.params))
     register(Gif, html, lambda g: gif_html(g.animation))
 
 

@@ -10,12 +10,13 @@ from __future__ import annotations
 import html
 import io
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import sympy as sp
 
 from armkit.analysis.cartesian.inertia import CartesianInertia
+from armkit.errors import MissingValueError
 from armkit.model import EquationsOfMotion, Robot
 from armkit.model.coefficients import DynamicCoefficients
 from armkit.notebook.animation import animation_html
@@ -137,11 +138,11 @@ def compiled_function_html(f: CompiledFunction) -> str:
                 "</table></div>")
 
 
-def _robot_svg(robot: Robot, q: np.ndarray) -> str:
+def _robot_svg(robot: Robot, q: np.ndarray, params: Mapping[sp.Symbol, float] | None) -> str:
     from armkit.notebook.animation import _pyplot
 
     plt = _pyplot()
-    points = chain_points(robot)(q)
+    points = chain_points(robot, params)(q)
     fig = plt.figure(figsize=(4.6, 3.8))
     try:
         if robot.planar:
@@ -167,7 +168,8 @@ def _robot_svg(robot: Robot, q: np.ndarray) -> str:
     return svg[svg.index("<svg"):]
 
 
-def robot_html(robot: Robot, q: Sequence[float] | None = None) -> str:
+def robot_html(robot: Robot, q: Sequence[float] | None = None,
+               params: Mapping[sp.Symbol, float] | None = None) -> str:
     """Return the robot's joints and bodies and a drawing of the arm at ``q`` (default 0)."""
     config = np.zeros(robot.n) if q is None else np.asarray(q, dtype=float)
     names = {"R": "revolute", "P": "prismatic"}
@@ -178,8 +180,8 @@ def robot_html(robot: Robot, q: Sequence[float] | None = None) -> str:
     table = ('<table><thead><tr><th>joint</th><th>type</th><th>body mass [kg]</th></tr>'
              f"</thead><tbody>{rows}</tbody></table>")
     try:
-        drawing = _robot_svg(robot, config)
-    except Exception as exc:  # a symbolic length: no drawing, say why
+        drawing = _robot_svg(robot, config, params)
+    except MissingValueError as exc:  # a symbolic length: no drawing, say why
         drawing = f"<p>No drawing: {_esc(str(exc))}.</p>"
     form = {"planar": "planar chain", "dh": "DH chain", "bodies": "planar bodies"}.get(
         robot.form, robot.form)

@@ -8,6 +8,7 @@ what was received.
 
 from __future__ import annotations
 
+import copy
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -138,6 +139,52 @@ class Spec:
         if isinstance(value, (sp.Basic, sp.MatrixBase)) and self.params:
             return value.subs(dict(self.params))
         return value
+
+    def with_values(self, changes: Mapping[str, Any]) -> "Spec":
+        """Return a copy of the spec with some values replaced (the file is not touched).
+
+        Parameters
+        ----------
+        changes : mapping of str to value
+            Dotted keys to new values, as they would be written in the TOML file:
+            ``{"params.m2": 1.0, "evaluate.q": [0, 3]}``. A missing table is created.
+
+        Raises
+        ------
+        SpecError
+            For a key that crosses a value that is not a table, or when the changed spec
+            fails the checks :func:`parse_spec` makes (the kind's own checks run when it
+            is read or solved).
+
+        Examples
+        --------
+        >>> spec = load_spec("exam-2020-09-11/ex3")
+        >>> heavier = spec.with_values({"params.m2": 1.0})
+        >>> float(heavier.params[heavier.symbols["m2"]]), float(spec.params[spec.symbols["m2"]])
+        (1.0, 0.5)
+        """
+        data = copy.deepcopy(self.data)
+        for dotted, value in changes.items():
+            keys = dotted.split(".")
+            table = data
+            for depth, key in enumerate(keys[:-1]):
+                table = table.setdefault(key, {})
+                if not isinstance(table, dict):
+                    raise self.error(keys[: depth + 1], f"cannot set {dotted}: "
+                                     f"{'.'.join(keys[: depth + 1])} is not a table")
+            table[keys[-1]] = copy.deepcopy(value)
+        source = f"{self.source} (with {', '.join(changes)} changed)"
+
+        def fail(keys: Key, message: str) -> SpecError:
+            return SpecError(message, source, _locate(self.lines, keys) or 1)
+
+        _check_version(data, source, fail)
+        kind = _check_kind(data, source, fail)
+        _check_top_level(data, kind, fail)
+        symbols, params = _declare_symbols(source, data, self.lines)
+        return Spec(source=source, kind=kind, title=data.get("title", "") or kind, data=data,
+                    lines=self.lines, symbols=symbols, params=params, path=self.path,
+                    statement=data.get("statement", ""))
 
 
 # -------------------------------------------------------------------------------------------

@@ -1,0 +1,130 @@
+"""Write the tutorial notebooks of docs/notebooks/ (no outputs: `make notebooks` runs them).
+
+Run ``python docs/notebooks/build.py`` after editing the cells below.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+HERE = Path(__file__).resolve().parent
+
+NOTEBOOKS: dict[str, list[tuple[str, str]]] = {
+    "dynamics": [
+        ("md", "# Dynamics of a planar 2R arm\n\nThe robot of Exercise 5 of the built-in exam, "
+               "its equations of motion in textbook form, the dynamic coefficients armkit finds, "
+               "and a compiled, batched model. Then one link gets heavier."),
+        ("code", "import numpy as np\nimport armkit\n\n"
+                 "spec = armkit.load_spec(\"exam-2020-09-11/ex5\")\n"
+                 "robot = armkit.robot_from_spec(spec)\nrobot"),
+        ("md", "The equations of motion $M(q)\\ddot q + c(q,\\dot q) + g(q) = u$, derived "
+               "symbolically (each entry is exact):"),
+        ("code", "eom = armkit.derive_dynamics(robot)\neom"),
+        ("md", "The dynamic coefficients $a_i$ that make the model linear in them, "
+               "$u = Y(q, \\dot q, \\ddot q)\\,a$:"),
+        ("code", "coefficients = armkit.dynamic_coefficients(eom)\ncoefficients"),
+        ("md", "The spec leaves the parameters symbolic; numbers for them [m, kg, kg m², "
+               "m/s²] compile a model that evaluates M, c, g and u over a whole batch of "
+               "states at once:"),
+        ("code", "names = dict(l1=1.0, l2=0.8, d1=0.5, d2=0.4, m1=5.0, m2=3.0, I1=0.4, I2=0.2, g0=9.81)\n"
+                 "values = {spec.symbols[k]: v for k, v in names.items()}\n"
+                 "fast = armkit.compile_dynamics(robot, params=values)\n"
+                 "q = np.random.default_rng(0).uniform(-np.pi, np.pi, (1000, 2))\n"
+                 "print(fast.M(q).shape)\nfast"),
+        ("md", "## Changing a parameter\n\nWith a heavier second link ($m_2$ = 20 kg) the "
+               "coefficients that contain $m_2$ change; the others stay:"),
+        ("code", "heavier = {**values, spec.symbols[\"m2\"]: 20.0}\n"
+                 "before, after = coefficients.values(values), coefficients.values(heavier)\n"
+                 "{str(a): (round(before[a], 4), round(after[a], 4)) for a in before}"),
+        ("code", "armkit.notebook.draw(robot, q=[0.6, 0.9], params=values)"),
+    ],
+    "cartesian_inertia": [
+        ("md", "# Cartesian inertia of the RP robot (Exercise 3)\n\nThe built-in problem solved "
+               "and shown as its report section; then the tip's inertia at another "
+               "configuration through the Python API."),
+        ("code", "import armkit\nresult = armkit.solve(\"exam-2020-09-11/ex3\")\nresult"),
+        ("code", "spec = armkit.load_spec(\"exam-2020-09-11/ex3\")\n"
+                 "robot = armkit.robot_from_spec(spec)\n"
+                 "inertia = armkit.cartesian_inertia(robot)\ninertia"),
+        ("md", "## A heavier second link\n\nThe numeric $M_p(q^*)$ of the exam with "
+               "$m_2 = 2$ kg instead of 0.5 kg:"),
+        ("code", "heavier = armkit.solve(spec.with_values({\"params.m2\": 2.0}))\n"
+                 "result.results[\"Mp_value\"], heavier.results[\"Mp_value\"]"),
+    ],
+    "constrained_dynamics": [
+        ("md", "# Constrained dynamics (Exercise 4)\n\nA robot whose tip is held on a line: "
+               "the reduced dynamics, the constraint force, and the two simulations (reduced "
+               "model and Lagrange multipliers) animated together."),
+        ("code", "import armkit\nresult = armkit.solve(\"exam-2020-09-11/ex4\", quick=True)\nresult"),
+        ("code", "[a.title for a in result.animations]"),
+        ("code", "result.animations[0] if result.animations else 'no simulation in this spec'"),
+    ],
+    "tracking": [
+        ("md", "# Trajectory tracking (Exercise 5)\n\nFeedback linearization, the "
+               "Gravity-and-Lyapunov-based law, Slotine–Li and PD + gravity on a 2R arm, with "
+               "the exact model and with every coefficient 20 % off."),
+        ("code", "import armkit\nresult = armkit.solve(\"exam-2020-09-11/ex5\", quick=True)\n"
+                 "result"),
+        ("md", "The arm under each law with the exact model, beside the desired motion "
+               "(drag the slider):"),
+        ("code", "result.animations[0]"),
+        ("md", "Front ends that run no JavaScript show the first frame; "
+               "`armkit.notebook.gif(result.animations[0])` shows the same frames as a GIF "
+               "and `armkit.notebook.save_gif(animation, path)` writes one."),
+        ("md", "## Softer gains\n\nThe proportional gain down from 100 to 25 (a change "
+               "through the Python API): the RMS tracking error [rad] of every run, before "
+               "and after."),
+        ("code", "spec = armkit.load_spec(\"exam-2020-09-11/ex5\")\n"
+                 "soft = armkit.solve(spec.with_values({\"gains.Kp\": 25}), quick=True)\n"
+                 "{law: (round(result.results[\"simulation\"][law][\"error_rms\"], 5),\n"
+                 "       round(soft.results[\"simulation\"][law][\"error_rms\"], 5))\n"
+                 " for law in result.results[\"simulation\"]}"),
+    ],
+    "visual_servoing": [
+        ("md", "# Visual servoing (Exercise 2)\n\nThe interaction matrix of the exam's "
+               "features, its null space, and an IBVS simulation in the image plane."),
+        ("code", "import armkit\nresult = armkit.solve(\"exam-2020-09-11/ex2\", quick=True)\nresult"),
+        ("code", "result.animations[0] if result.animations else 'no servo simulation in this spec'"),
+    ],
+    "obstacle_avoidance": [
+        ("md", "# Sensor-based obstacle avoidance (Exercise 1)\n\nThe exam's switching law and "
+               "armkit's alternatives on a Monte Carlo sweep (`quick`: a short one), and the "
+               "representative episode of each controller animated with the sensed points."),
+        ("code", "import armkit\nresult = armkit.solve(\"exam-2020-09-11/ex1\", quick=True)\n"
+                 "result.summary"),
+        ("code", "result.animations[0]"),
+        ("code", "{k: v for k, v in result.results.items() if k.startswith('controllers.')}"),
+    ],
+    "redundancy": [
+        ("md", "# Redundancy resolution of a planar 4R arm\n\nPseudoinverse, damped least "
+               "squares, task priority and SNS on the built-in `redundancy/planar-4r`; then "
+               "a tighter joint-velocity bound."),
+        ("code", "import armkit\nresult = armkit.solve(\"redundancy/planar-4r\")\nresult"),
+        ("code", "result.animations[0]"),
+        ("code", "spec = armkit.load_spec(\"redundancy/planar-4r\")\n"
+                 "tight = armkit.solve(spec.with_values({\"limits.dq_max\": [0.8, 0.8, 0.8, 0.8]}))\n"
+                 "result.results[\"scaling.sns\"], tight.results[\"scaling.sns\"]"),
+    ],
+}
+
+
+def build() -> list[Path]:
+    """Write every notebook; return their paths."""
+    written = []
+    for name, cells in NOTEBOOKS.items():
+        notebook = new_notebook(cells=[new_markdown_cell(text) if kind == "md"
+                                       else new_code_cell(text) for kind, text in cells])
+        notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                           "language": "python"}
+        path = HERE / f"{name}.ipynb"
+        nbformat.write(notebook, path)
+        written.append(path)
+    return written
+
+
+if __name__ == "__main__":
+    for path in build():
+        print(path.name)
