@@ -96,7 +96,9 @@ NOTEBOOKS: dict[str, list[tuple[str, str]]] = {
         ("code", "import armkit\nresult = armkit.solve(\"exam-2020-09-11/ex1\", quick=True)\n"
                  "result.summary"),
         ("code", "result.animations[0]"),
-        ("code", "{k: v for k, v in result.results.items() if k.startswith('controllers.')}"),
+        ("md", "The sweep's figures per controller (rates are fractions of the episodes, "
+               "lengths in m, velocity jumps in rad/s):"),
+        ("code", "result.results[\"controllers\"]"),
     ],
     "redundancy": [
         ("md", "# Redundancy resolution of a planar 4R arm\n\nPseudoinverse, damped least "
@@ -105,7 +107,7 @@ NOTEBOOKS: dict[str, list[tuple[str, str]]] = {
         ("code", "import armkit\nresult = armkit.solve(\"redundancy/planar-4r\")\nresult"),
         ("code", "result.animations[0]"),
         ("code", "spec = armkit.load_spec(\"redundancy/planar-4r\")\n"
-                 "tight = armkit.solve(spec.with_values({\"limits.dq_max\": [0.8, 0.8, 0.8, 0.8]}))\n"
+                 "tight = armkit.solve(spec.with_values({\"limits.dq_max\": [0.08, 0.06, 0.06, 0.08]}))\n"
                  "result.results[\"scaling.sns\"], tight.results[\"scaling.sns\"]"),
     ],
 }
@@ -117,6 +119,8 @@ def build() -> list[Path]:
     for name, cells in NOTEBOOKS.items():
         notebook = new_notebook(cells=[new_markdown_cell(text) if kind == "md"
                                        else new_code_cell(text) for kind, text in cells])
+        for k, cell in enumerate(notebook.cells):
+            cell.id = f"{name.replace('_', '-')}-{k}"  # stable ids: rebuilding changes nothing
         notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                            "language": "python"}
         path = HERE / f"{name}.ipynb"
