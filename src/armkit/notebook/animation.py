@@ -46,6 +46,9 @@ def _limits(animation: Animation) -> tuple[tuple[float, float], tuple[float, flo
     if allxy.size == 0:
         return (-1.0, 1.0), (-1.0, 1.0)
     low, high = allxy.min(axis=0), allxy.max(axis=0)
+    if animation.equal_aspect:  # one span on both axes: a square scene, nothing squeezed
+        middle, half = (low + high) / 2, max(float((high - low).max()), 1e-9) / 2
+        low, high = middle - half, middle + half
     pad = 0.08 * max(float((high - low).max()), 1e-9)
     return (low[0] - pad, high[0] + pad), (low[1] - pad, high[1] + pad)
 
@@ -78,7 +81,8 @@ class Player:
         self.artists: list[Any] = [self._artist(layer) for layer in animation.layers]
         self.clock = ax.set_title("")
         if any(layer.label for layer in animation.layers):
-            ax.legend(loc="upper right", fontsize=8)
+            ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+                      borderaxespad=0.0)
         self.figure.tight_layout()
 
     def _artist(self, layer: Layer) -> Any:
@@ -228,7 +232,7 @@ def animation_html(animation: Animation) -> str:
     SVG elements whose coordinates, one set per frame, are embedded as JSON and updated
     by a few lines of JavaScript. Without JavaScript the first frame shows, with a note.
     """
-    player = Player(animation, size=(6.0, 4.5), dpi=72)
+    player = Player(animation, size=(7.0, 4.8), dpi=72)
     try:
         moving = [(i, layer) for i, layer in enumerate(animation.layers) if layer.animated]
         for i, _ in moving:
