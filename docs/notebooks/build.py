@@ -110,6 +110,32 @@ NOTEBOOKS: dict[str, list[tuple[str, str]]] = {
                  "tight = armkit.solve(spec.with_values({\"limits.dq_max\": [0.08, 0.06, 0.06, 0.08]}))\n"
                  "result.results[\"scaling.sns\"], tight.results[\"scaling.sns\"]"),
     ],
+    "regulation": [
+        ("md", "# Regulation with PD control of a 2R arm\n\nA PD law without gravity "
+               "compensation: every equilibrium in the joint range (certified), their "
+               "stability, the gain condition, and simulations from near each one. Then "
+               "stiffer gains."),
+        ("code", "import armkit\nresult = armkit.solve(\"model-based/regulation-2r\")\nresult"),
+        ("code", "result.animations[0]"),
+        ("md", "## Stiffer gains\n\nWith $K_P$ above the bound $\\alpha$ on "
+               "$\\|\\partial g/\\partial q\\|$ the equilibrium is unique:"),
+        ("code", "spec = armkit.load_spec(\"model-based/regulation-2r\")\n"
+                 "stiff = armkit.solve(spec.with_values({\"control.Kp\": [60, 40]}))\n"
+                 "len(result.results[\"equilibria\"]), len(stiff.results[\"equilibria\"])"),
+    ],
+    "collision_detection": [
+        ("md", "# Collision detection with the momentum residual\n\nA 2R arm tracks a "
+               "motion; a 10 N force pushes its tip for half a second. The residual "
+               "detects it, isolates the link and estimates the force. Then a slower "
+               "observer."),
+        ("code", "import armkit\nresult = armkit.solve(\"model-based/collision-2r\")\nresult"),
+        ("code", "result.animations[0]"),
+        ("md", "## A slower observer\n\nWith $K_O$ = 10 1/s instead of 50 the residual "
+               "lags the external torque more, and the detection comes later [s]:"),
+        ("code", "spec = armkit.load_spec(\"model-based/collision-2r\")\n"
+                 "slow = armkit.solve(spec.with_values({\"observer.gain\": 10}))\n"
+                 "result.results[\"detected_at\"], slow.results[\"detected_at\"]"),
+    ],
 }
 
 

@@ -18,7 +18,8 @@ pytestmark = pytest.mark.slow
 def test_the_tutorials_are_there():
     names = {p.stem for p in NOTEBOOKS}
     assert {"dynamics", "cartesian_inertia", "constrained_dynamics", "tracking",
-            "visual_servoing", "obstacle_avoidance", "redundancy"} <= names
+            "visual_servoing", "obstacle_avoidance", "redundancy", "regulation",
+            "collision_detection"} <= names
 
 
 def test_committed_notebooks_carry_no_outputs():

@@ -11,14 +11,15 @@ from typing import Any
 
 import numpy as np
 
-from armkit.errors import ModelError
+from armkit.errors import MissingValueError, ModelError
+from armkit.kinds.animations import arm_animation
 from armkit.kinds.base import SolveContext
 from armkit.kinds.collision_detection.analysis import Outcome, contact_jacobian, run
 from armkit.kinds.collision_detection.figures import draw
 from armkit.kinds.collision_detection.inputs import NAME, CollisionInputs
 from armkit.kinds.collision_detection.references import compare_all
 from armkit.kinds.collision_detection.steps import derivation_steps, outcome_step
-from armkit.results import ProblemResult
+from armkit.results import Animation, ProblemResult
 
 SAMPLE_PERIOD = 0.01
 """Spacing [s] of ``samples`` in results.json."""
@@ -46,7 +47,17 @@ def solve(inputs: CollisionInputs, context: SolveContext) -> ProblemResult:
                          statement=spec.statement, results=results, findings=findings,
                          references=references, steps=steps, figures=figures,
                          summary=summary + (f"; references {sum(r.agrees for r in references)}"
-                                            f"/{len(references)} agree" if references else ""))
+                                            f"/{len(references)} agree" if references else ""),
+                         animations=_animations(inputs, outcome))
+
+
+def _animations(inputs: CollisionInputs, outcome: Outcome) -> tuple[Animation, ...]:
+    """Return the arm's tracked motion with the contact force applied."""
+    try:
+        return (arm_animation(inputs.robot, "tracked motion with the contact", outcome.run.t,
+                              {"arm": outcome.run.q}),)
+    except MissingValueError:
+        return ()
 
 
 def _results(inputs: CollisionInputs, outcome: Outcome) -> dict[str, Any]:

@@ -12,14 +12,16 @@ import numpy as np
 import sympy as sp
 
 from armkit.control.regulation import LAW_LABELS
-from armkit.errors import ModelError
+from armkit.errors import MissingValueError, ModelError
+from armkit.kinds.animations import arm_animation
 from armkit.kinds.base import SolveContext
 from armkit.kinds.regulation import analysis as an
 from armkit.kinds.regulation import steps as st
 from armkit.kinds.regulation.figures import draw
 from armkit.kinds.regulation.inputs import NAME, RegulationInputs, model_error
 from armkit.kinds.regulation.references import compare_all
-from armkit.results import ProblemResult
+from armkit.results import Animation, ProblemResult
+from armkit.sim.regulation import Runs
 
 
 def solve(inputs: RegulationInputs, context: SolveContext) -> ProblemResult:
@@ -62,7 +64,19 @@ def solve(inputs: RegulationInputs, context: SolveContext) -> ProblemResult:
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          statement=spec.statement, results=results, findings=findings,
                          references=references, steps=steps, figures=figures,
-                         summary=summary + _agreement(references))
+                         summary=summary + _agreement(references),
+                         animations=_animations(inputs, runs.runs))
+
+
+def _animations(inputs: RegulationInputs, runs: Runs) -> tuple[Animation, ...]:
+    """Return the arm from q0 and from near each equilibrium (one animation, every run)."""
+    labels = ["from q0" if k == len(runs.q) - 1 else f"near equilibrium {k + 1}"
+              for k in range(len(runs.q))]
+    try:
+        return (arm_animation(inputs.robot, "regulation", runs.t,
+                              dict(zip(labels, runs.q, strict=True))),)
+    except MissingValueError:
+        return ()
 
 
 def _agreement(references) -> str:
