@@ -18,6 +18,7 @@ import numpy as np
 import sympy as sp
 
 from armkit.errors import ModelError, SimulationDivergedError
+from armkit.kinds.animations import image_animation
 from armkit.kinds.base import SolveContext
 from armkit.kinds.interaction_matrix.analysis import Analysis, analyze
 from armkit.kinds.interaction_matrix.arm import arm_finding, arm_result
@@ -43,7 +44,7 @@ from armkit.kinds.interaction_matrix.servo import (
 )
 from armkit.kinds.interaction_matrix.shapes import ShapeProblem, solve_shape
 from armkit.kinds.interaction_matrix.steps import derivation_steps
-from armkit.results import Figure, ProblemResult, Reference
+from armkit.results import Animation, Figure, Layer, ProblemResult, Reference, frame_indices
 from armkit.vision.eye_in_hand import EyeInHandRun, simulate_eye_in_hand
 from armkit.vision.features import VELOCITY_NAMES
 
@@ -103,6 +104,41 @@ def _figures(problem: InteractionProblem, outcome: ServoOutcome | None,
     return servo_figures(outcome.run, outcome.settings.points_world,
                          feature_track(problem, outcome.run), context.figures_dir,
                          context.problem_id)
+
+
+def _animations(outcome: ServoOutcome | None) -> tuple[Animation, ...]:
+    """Return the image-plane motion of the IBVS run, and the camera's path seen from above."""
+    if outcome is None or outcome.run is None:
+        return ()
+    run = outcome.run
+    camera = run.poses[:, :3, 3]
+    index = frame_indices(len(run.t))
+    path = np.full((len(index), len(index), 2), np.nan)  # the path so far, NaN = not yet
+    for k in range(len(index)):
+        path[k, : k + 1] = camera[index[: k + 1], :2]
+    points = np.asarray(outcome.settings.points_world, dtype=float)[:, :2]
+    top = Animation(title="camera path (top view)", t=run.t[index],
+                    layers=(Layer("scene points", points, "markers", "tab:green"),
+                            Layer("camera", path, "line", "tab:blue")),
+                    xlabel="x [m]", ylabel="y [m]")
+    return (image_animation("IBVS image plane", run.t, run.image, run.desired_image), top)
+
+
+def _arm_animations(extras: _Extras) -> tuple[Animation, ...]:
+    """Return the image plane of the eye-in-hand run and the camera's path in the base frame."""
+    run = extras.arm
+    if run is None:
+        return ()
+    index = frame_indices(len(run.t))
+    camera = run.camera_poses[:, :3, 3]
+    path = np.full((len(index), len(index), 2), np.nan)
+    for k in range(len(index)):
+        path[k, : k + 1] = camera[index[: k + 1], :2]
+    top = Animation(title="eye-in-hand: camera path (top view)", t=run.t[index],
+                    layers=(Layer("camera", path, "line", "tab:blue"),),
+                    xlabel="x [m]", ylabel="y [m]")
+    return (image_animation("eye-in-hand image plane", run.t, run.image, run.desired_image),
+            top)
 
 
 def _summary(analysis: Analysis, outcome: ServoOutcome | None, extras: _Extras) -> str:
@@ -227,7 +263,8 @@ def solve(problem: InteractionProblem | ShapeProblem, context: SolveContext) -> 
                          results=results, findings=findings, references=references,
                          steps=steps, figures=_figures(problem, outcome, context)
                          + _extra_figures(problem, extras, context),
-                         statement=spec.statement, summary=_summary(analysis, outcome, extras))
+                         statement=spec.statement, summary=_summary(analysis, outcome, extras),
+                         animations=_animations(outcome) + _arm_animations(extras))
 
 
 __all__ = ["NAME", "solve"]
