@@ -24,7 +24,8 @@ import numpy as np
 from armkit.results import Animation, Layer
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """Return ``matplotlib.pyplot`` on the ``Agg`` backend (no window)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -66,7 +67,7 @@ class Player:
 
     def __init__(self, animation: Animation, size: tuple[float, float] = (5.6, 4.4),
                  dpi: int = 90) -> None:
-        plt = _pyplot()
+        plt = pyplot()
         self.animation = animation
         self.figure, self.axes = plt.subplots(figsize=size, dpi=dpi)
         ax = self.axes
@@ -117,7 +118,7 @@ class Player:
 
     def close(self) -> None:
         """Release the figure."""
-        _pyplot().close(self.figure)
+        pyplot().close(self.figure)
 
 
 def _frames(animation: Animation, limit: int) -> np.ndarray:

@@ -139,9 +139,9 @@ def compiled_function_html(f: CompiledFunction) -> str:
 
 
 def _robot_svg(robot: Robot, q: np.ndarray, params: Mapping[sp.Symbol, float] | None) -> str:
-    from armkit.notebook.animation import _pyplot
+    from armkit.notebook.animation import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     points = chain_points(robot, params)(q)
     fig = plt.figure(figsize=(4.6, 3.8))
     try:
