@@ -144,8 +144,11 @@ def solve_spec(spec: Spec | str | Path, context: SolveContext | None = None) -> 
 
 def solve_read(read: ReadSpec, context: SolveContext) -> ProblemResult:
     """Solve a spec its kind has read already."""
+    from armkit.report.figures import figure_style
+
     kind: Kind = get_kind(read.spec.kind)
-    return kind.solve(read.inputs, context)
+    with figure_style():
+        return kind.solve(read.inputs, context)
 
 
 # -------------------------------------------------------------------------------------------
@@ -314,11 +317,17 @@ def results_payload(results: Sequence[ProblemResult], meta=None) -> dict[str, An
             "quick": bool(meta.quick), "problems": problems}
 
 
-def write_results(results: list[ProblemResult], directory: Path, meta=None) -> None:
-    """Write ``results.json`` and the reports into ``directory``."""
+def write_results(results: list[ProblemResult], directory: Path, meta=None,
+                  json_only: bool = False) -> None:
+    """Write ``results.json`` and the reports into ``directory`` (``json_only``: no reports)."""
     payload = results_payload(results, meta)
+    if json_only:  # no figure files are kept, so none are listed
+        for entry in payload["problems"]:
+            entry["figures"] = []
     (directory / "results.json").write_text(json.dumps(payload, indent=2) + "\n",
                                             encoding="utf-8")
+    if json_only:
+        return
     from armkit.report import render
 
     render.write_reports(results, directory, meta)
@@ -339,8 +348,28 @@ def report_meta(names: Sequence[str], specs: Sequence[Spec], quick: bool, durati
                       subtitle=f"{len(specs)} problems: " + ", ".join(s.source for s in specs))
 
 
-def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool = False) -> int:
-    """``armkit solve``: solve everything in a staging directory, then move it into place."""
+class _QuietDisplay:
+    """The progress display of ``--json-only``: shows nothing."""
+
+    def __enter__(self) -> "_QuietDisplay":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+    def start(self, problem_id: str, title: str) -> None:
+        """Show nothing."""
+
+    def finish(self, result: ProblemResult, seconds: float) -> None:
+        """Show nothing."""
+
+
+def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool = False,
+                  json_only: bool = False) -> int:
+    """``armkit solve``: solve everything in a staging directory, then move it into place.
+
+    ``json_only``: write ``results.json`` only and print nothing but errors (for scripts).
+    """
     from armkit.report.terminal import ProgressDisplay, print_summary
 
     reads, errors = load_and_validate(names)
@@ -357,21 +386,27 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
     try:
         os.chmod(staging, _umask_mode())
         taken: set[str] = set()
-        with ProgressDisplay(len(specs)) as display:
+        display: _QuietDisplay | ProgressDisplay = (
+            _QuietDisplay() if json_only else ProgressDisplay(len(specs)))
+        with display:
             for read in reads:
                 pid = problem_id(read.spec, taken)
                 display.start(pid, read.spec.title)
                 work = staging / ".work" / pid
-                outcome = solve_isolated(read, pid, work, quick=quick, progress=display.task)
+                outcome = solve_isolated(read, pid, work, quick=quick,
+                                         progress=getattr(display, "task", None))
                 if not outcome.result.error:
                     outcome = replace(outcome, result=merge_work(outcome.result, work, staging))
                 display.finish(outcome.result, outcome.seconds)
                 outcomes.append(outcome)
         shutil.rmtree(staging / ".work", ignore_errors=True)
-        (staging / "figures").mkdir(exist_ok=True)
+        if json_only:
+            shutil.rmtree(staging / "figures", ignore_errors=True)
+        else:
+            (staging / "figures").mkdir(exist_ok=True)
         results = [o.result for o in outcomes]
         durations = {o.result.id: o.seconds for o in outcomes}
-        write_results(results, staging, report_meta(names, specs, quick, durations))
+        write_results(results, staging, report_meta(names, specs, quick, durations), json_only)
         move_into_place(staging, target)
     finally:
         if staging.exists():
@@ -379,7 +414,8 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
     for outcome in outcomes:
         if outcome.message:
             print(outcome.message, file=sys.stderr)
-    print_summary([o.result for o in outcomes], {o.result.id: o.seconds for o in outcomes},
+    if not json_only:
+        print_summary([o.result for o in outcomes], {o.result.id: o.seconds for o in outcomes},
                   target)
     return max((o.exit_code for o in outcomes), key=lambda c: (c == EXIT_INTERNAL, c),
                default=EXIT_OK)

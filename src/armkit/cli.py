@@ -59,6 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="output directory (default: armkit-out)")
     solve.add_argument("--quick", action="store_true",
                        help="shorten simulations and sweeps for a fast look")
+    solve.add_argument("--json-only", action="store_true",
+                       help="write results.json only (no report, no figures) and print "
+                       "nothing but errors: for scripts")
 
     sub.add_parser("list", help="list built-in problem sets and problems",
                    description="List the built-in problem sets and their problems.",
@@ -114,7 +117,8 @@ def _run(args: argparse.Namespace) -> int:
     if command == "solve":
         from armkit.app import solve_command
 
-        return solve_command(args.specs, output=args.output, quick=args.quick)
+        return solve_command(args.specs, output=args.output, quick=args.quick,
+                             json_only=args.json_only)
     if command == "list":
         from armkit.app import list_command
 

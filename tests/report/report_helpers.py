@@ -250,8 +250,13 @@ PAGE_PROBE = r"""
 """
 
 
-def probe_page(html_file: Path, user_data_dir: Path) -> dict:
-    """Load ``html_file`` in headless Chromium; return layout facts and network requests."""
+def probe_page(html_file: Path, user_data_dir: Path, expression: str = PAGE_PROBE,
+               width: int = 1280) -> dict:
+    """Load ``html_file`` in headless Chromium; return layout facts and network requests.
+
+    ``expression`` (JavaScript returning a JSON string) says which facts; ``width`` is the
+    viewport width [px].
+    """
     tools = DevTools(user_data_dir)
     try:
         target = tools.send("Target.createTarget", {"url": "about:blank"})["targetId"]
@@ -260,7 +265,7 @@ def probe_page(html_file: Path, user_data_dir: Path) -> dict:
         for domain in ("Network.enable", "Page.enable", "Runtime.enable"):
             tools.send(domain, session=session)
         tools.send("Emulation.setDeviceMetricsOverride",
-                   {"width": 1280, "height": 900, "deviceScaleFactor": 1, "mobile": False},
+                   {"width": width, "height": 900, "deviceScaleFactor": 1, "mobile": False},
                    session=session)
         tools.send("Page.addScriptToEvaluateOnNewDocument", {"source": (
             "window.__cspViolations = [];document.addEventListener('securitypolicyviolation',"
@@ -271,7 +276,7 @@ def probe_page(html_file: Path, user_data_dir: Path) -> dict:
                       for e in tools.events):
             tools.wait_event("Page.loadEventFired", timeout=max(0.1, deadline - time.monotonic()))
         time.sleep(0.3)  # let late image decodes and CSP reports land
-        answer = tools.send("Runtime.evaluate", {"expression": PAGE_PROBE, "returnByValue": True},
+        answer = tools.send("Runtime.evaluate", {"expression": expression, "returnByValue": True},
                             session=session)
         facts = json.loads(answer["result"]["value"])
         facts["requests"] = [e["params"]["request"]["url"] for e in tools.events
@@ -282,6 +287,57 @@ def probe_page(html_file: Path, user_data_dir: Path) -> dict:
         return facts
     finally:
         tools.close()
+
+
+READER_PROBE = r"""
+(() => {
+  const inCode = n => n.parentElement && n.parentElement.closest('code, pre, math, script, style');
+  const hidden = n => n.parentElement && n.parentElement.closest('details:not([open])');
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  const texts = [];
+  for (let n = walker.nextNode(); n; n = walker.nextNode()) {
+    if (!inCode(n) && !hidden(n) && n.textContent.trim()) texts.push(n.textContent);
+  }
+  const visibleText = texts.join(' ');
+  const width = document.documentElement.clientWidth;
+  const scrolls = el => {
+    for (let a = el.parentElement; a && a !== document.body; a = a.parentElement) {
+      const ox = getComputedStyle(a).overflowX;
+      if (ox === 'auto' || ox === 'scroll') return true;
+    }
+    return false;
+  };
+  const clipped = [];
+  for (const el of document.querySelectorAll('main *')) {
+    if (el.closest('details:not([open])')) continue;
+    const style = getComputedStyle(el);
+    const r = el.getBoundingClientRect();
+    if (r.width === 0) continue;
+    if (r.right > width + 1 && !scrolls(el)) clipped.push(el.tagName + '.' + el.className);
+    if ((style.overflowX === 'hidden' || style.overflowX === 'clip')
+        && el.scrollWidth > el.clientWidth + 1) {
+      clipped.push('hidden:' + el.tagName + '.' + el.className);
+    }
+  }
+  const figures = [...document.querySelectorAll('figure')].map(f => {
+    const cap = f.querySelector('figcaption');
+    return cap ? cap.textContent.trim().length : 0;
+  });
+  const images = [...document.images].map(i => {
+    const f = i.closest('figure'); const cap = f && f.querySelector('figcaption');
+    return {alt: i.alt.length, caption: cap ? cap.textContent.trim().length : 0};
+  });
+  const rows = [...document.querySelectorAll('#differences li.difference')].map(li => [
+    li.querySelector('.what .pid').textContent.trim(),
+    ...[...li.querySelectorAll('.value')].map(v => v.textContent.trim() || v.innerHTML.length),
+    li.querySelector('.reason').textContent.trim()]);
+  const summaryTop = document.querySelector('main > section').id;
+  return JSON.stringify({visibleText, clipped: clipped.slice(0, 20), clippedCount: clipped.length,
+    pageWidth: document.documentElement.scrollWidth, width, figures, images, rows, summaryTop,
+    rowKeys: [...document.querySelectorAll('#differences li.difference .what .key')].map(
+      k => k.getAttribute('title'))});
+})()
+"""
 
 
 def screenshot(html_file: Path, png: Path, user_data_dir: Path, size=(1280, 1600)) -> None:

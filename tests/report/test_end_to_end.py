@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import jsonschema
 import pytest
-from report_helpers import probe_page
+from report_helpers import READER_PROBE, probe_page
 
 import armkit.app
 from armkit.kinds import KIND_PACKAGES
@@ -112,3 +113,40 @@ def test_the_exam_report_renders_in_chromium(exam_output, chromium_profile):
     assert facts["violations"] == [] and facts["scripts"] == 0
 
 
+
+
+KEY_LIKE = re.compile(r"\b[A-Za-z][A-Za-z0-9]*_(?:[a-z]{2,}\w*)\b")
+"""An internal result key in running text (``detJ_meaning``, ``M_value``, ``path_error``)."""
+
+
+@pytest.mark.timeout(300)
+def test_the_exam_report_reads_as_a_document(exam_output, chromium_profile):
+    """What a reader sees: typeset math, the differences first, captions, nothing clipped."""
+    _, out, done = exam_output
+    if done.returncode != 0:
+        pytest.skip("the exam did not solve (see test_the_exam_solves_end_to_end)")
+    facts = probe_page(out / "index.html", chromium_profile, READER_PROBE, width=1280)
+    text = facts["visibleText"]
+    assert "**" not in text
+    assert KEY_LIKE.findall(text) == []
+    # the summary opens the report and lists each disagreement once, with stated/computed
+    assert facts["summaryTop"] == "differences"
+    payload = json.loads((out / "results.json").read_text())
+    expected = [(p["id"], r["name"]) for p in payload["problems"] for r in p["references"]
+                if not r["agrees"]]
+    assert expected, "the exam's stated solution has known slips"
+    assert [(row[0], key) for row, key in zip(facts["rows"], facts["rowKeys"],
+                                              strict=True)] == expected
+    # each: problem, stated, computed, reason (math has no text content: its markup counts)
+    assert all(len(row) == 4 and all(cell for cell in row) for row in facts["rows"])
+    # every figure and image has a caption
+    assert facts["figures"] and all(length > 0 for length in facts["figures"])
+    assert all(image["caption"] > 0 and image["alt"] > 0 for image in facts["images"])
+    # nothing runs off the 1280 px page or hides behind a clipping box
+    assert facts["pageWidth"] <= facts["width"], facts["pageWidth"]
+    assert facts["clippedCount"] == 0, facts["clipped"]
+    # the terminal summary lists them too
+    assert done.stdout.count("Where the stated solution differs") == 1
+    for pid, name in expected:
+        assert any(line.strip().startswith(pid) and "stated" in line
+                   for line in done.stdout.splitlines()), (pid, name)

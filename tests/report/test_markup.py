@@ -106,9 +106,10 @@ def test_values_in_html():
         '<span class="word-list">V_x, V_y, Omega_z</span>')
     grid = value_html({"switching": {"success": 0.9, "ok": True}, "qp": {"success": 0.8}})
     assert grid.startswith('<table class="grid nested">')
-    assert '<th scope="col">switching</th><th scope="col">qp</th>' in grid
-    assert ('<tr><th scope="row">ok</th><td><span class="bool bool-yes">yes</span></td><td></td>'
-            in grid)
+    assert ('<th scope="col"><span class="key" title="switching">switching</span></th>'
+            '<th scope="col"><span class="key" title="qp">qp</span></th>') in grid
+    assert ('<tr><th scope="row"><span class="key" title="ok">ok</span></th>'
+            '<td><span class="bool bool-yes">yes</span></td><td></td>' in grid)
     long = value_html(np.linspace(0, 1, 500))
     assert "500 values" in long and "<math" not in long
 
@@ -127,5 +128,5 @@ def test_values_in_markdown_are_one_table_safe_line():
     assert value_markdown(sp.Abs(sp.Symbol("x"))) == r"$\left\vert {x}\right\vert $"
     assert value_markdown("a | b") == r"a \| b"
     assert value_markdown(np.eye(2)) == r"$\begin{pmatrix}1 & 0 \\ 0 & 1\end{pmatrix}$"
-    assert value_markdown({"a": {"b": True}}) == "a.b: yes"
+    assert value_markdown({"a": {"b": True}}) == "a · b: yes"
     assert flatten({"c": {"s": {"rate": 1}}, "n": 2}) == [("c.s.rate", 1), ("n", 2)]

@@ -114,8 +114,10 @@ def test_markdown_has_the_same_content_for_a_code_host(written):
     for figure in results[0].figures:
         assert f"]({figure.path})" in text
         assert (directory / figure.path).is_file()  # relative links that resolve
-    assert "| `detJ` | $d_{2} + q_{2}$ | $- d_{2} - q_{2}$ | ✘ **disagrees** |" in text
-    assert "| `controllers.switching.success_rate` | 0.9 |" in text  # nested: dotted rows
+    assert ("| $\\det J(q)$ | $d_{2} + q_{2}$ | $- d_{2} - q_{2}$ | $- 2 \\left(d_{2} + q_{2}"
+            "\\right)$ | ✘ **disagrees** |") in text
+    # nested: one row per leaf, named in words
+    assert "| controllers · switching · success rate (share of episodes) | 0.9 |" in text
     assert r"the pipe \| stays in its cell" in text
     assert "**failed**" in text and "A D is singular" in text
     # every table row has the same number of cells as its header

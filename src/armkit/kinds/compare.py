@@ -11,8 +11,9 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from armkit.report.labels import label as key_label
 from armkit.results import Reference
-from armkit.symbolic.latex import latex
+from armkit.symbolic.latex import latex, numbers_tex
 
 NUMERIC_RTOL = 5e-3
 """Relative tolerance for stated numbers (hand-written answers carry 3-4 digits)."""
@@ -42,7 +43,7 @@ def compare_expression(name: str, stated: Any, computed: Any, *, rng: np.random.
     entry and the size of the difference.
     """
     a, b = _as_matrix(stated), _as_matrix(computed)
-    label = what or name
+    label = what or key_label(name)
     if a.shape != b.shape:
         if a.shape == b.T.shape:
             b = b.T
@@ -81,7 +82,7 @@ def compare_numeric(name: str, stated: Any, computed: Any, *, rtol: float = NUME
     """Compare stated numbers with computed ones within hand-calculation tolerances."""
     a = np.atleast_1d(np.asarray(stated, dtype=float))
     b = np.atleast_1d(np.asarray(computed, dtype=float))
-    label = what or name
+    label = what or key_label(name)
     if a.shape != b.shape:
         return Reference(name, False, f"{label}: stated shape {a.shape} differs from computed "
                          f"{b.shape}", stated, computed)
@@ -100,14 +101,24 @@ def compare_claim(name: str, stated: Any, computed: Any, *, what: str = "", why:
                   ) -> Reference:
     """Compare a stated boolean or categorical claim with armkit's."""
     agrees = stated == computed
-    label = what or name
-    text = f"{label}: stated {stated!r}, armkit finds {computed!r}"
+    label = what or key_label(name)
+    text = f"{label}: stated {_claim_text(stated)}, armkit finds {_claim_text(computed)}"
     if why:
         text += f" — {why}"
     return Reference(name, bool(agrees), text, stated, computed)
 
 
+def _claim_text(value: Any) -> str:
+    """``yes``/``no`` for booleans, ``FBL, GLB`` for lists, the value's text otherwise."""
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, (list, tuple)):
+        return ", ".join(_claim_text(v) for v in value)
+    return str(value)
+
+
 def _fmt(values: np.ndarray) -> str:
+    """Numbers as inline math: a scalar, or a vector/matrix (4 significant digits)."""
     if values.size == 1:
         return f"{values.flat[0]:.6g}"
-    return np.array2string(values, precision=4, suppress_small=True, separator=", ")
+    return f"${numbers_tex(values)}$"

@@ -23,7 +23,7 @@ from armkit.model.equations import EquationsOfMotion, SkewCheck
 from armkit.model.kinematics import point_jacobian
 from armkit.model.phasor import Phasors, TrigSeries
 from armkit.model.robot import Robot
-from armkit.symbolic.budgets import PLANAR_BODIES_TIDY
+from armkit.symbolic.budgets import PLANAR_BODIES_TIDY, SPATIAL_CHAIN_TIDY
 from armkit.symbolic.tidy import tidy, tidy_matrix
 from armkit.symbolic.trig import collect_trig, trig_form
 from armkit.symbolic.types import IM
@@ -59,6 +59,8 @@ def _finish(expr: sp.Expr, form: str) -> sp.Expr:
         return collect_trig(expr)
     if form == "bodies":
         return tidy(expr, PLANAR_BODIES_TIDY)
+    if form == "dh-symbolic":
+        return tidy(expr, SPATIAL_CHAIN_TIDY)
     return expr
 
 
@@ -71,8 +73,10 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
     by trigonometric terms or grouped link by link as ``I_i + m_i (...)``, whichever has
     fewer operations; planar bodies are tidied with
     bounded simplification; revolute DH chains given with numbers only come out
-    collected by joint-angle sums (:mod:`armkit.model.compact`); other DH chains are
-    left unsimplified.
+    collected by joint-angle sums (:mod:`armkit.model.compact`); DH chains with symbolic
+    parameters are tidied within :data:`~armkit.symbolic.budgets.SPATIAL_CHAIN_TIDY`
+    (zero entries 0, :math:`s^2 + c^2` folded, rational content taken out); numeric DH
+    chains with prismatic joints are left unsimplified.
 
     Raises
     ------
@@ -95,7 +99,7 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
     if robot.form == "dh" and not robot.parameters and set(robot.joint_types) == {"R"}:
         return numeric_chain_dynamics(robot)  # numbers only: compact Fourier form
     n = robot.n
-    form = robot.form
+    form = "dh-symbolic" if robot.form == "dh" and robot.parameters else robot.form
     M = _inertia_matrix(robot)
     M = sp.Matrix(n, n, lambda i, j: _finish(M[i, j], form) if i <= j else 0)
     for i in range(n):
@@ -123,7 +127,9 @@ def _velocity_terms(M: sp.Matrix, q: Sequence[sp.Symbol], dq: Sequence[sp.Symbol
         for i in range(n):
             for j in range(n):
                 Ck[i, j] = sp.Rational(1, 2) * (dM[k][j][i] + dM[k][i][j] - dM[i][j][k])
-        if form != "dh":
+        if form == "dh-symbolic":
+            Ck = sp.Matrix(tidy_matrix(Ck, SPATIAL_CHAIN_TIDY))
+        elif form != "dh":
             Ck = sp.Matrix(tidy_matrix(Ck, PLANAR_BODIES_TIDY)) if form == "bodies" else \
                 Ck.applyfunc(collect_trig)
         christoffel.append(IM(Ck))

@@ -8,9 +8,13 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
-from typing import Mapping
+from typing import Any, Mapping, Sequence
 
-from armkit.results import ProblemResult
+import numpy as np
+import sympy as sp
+
+from armkit.results import ProblemResult, Reference
+from armkit.symbolic.trig import pythagoras
 from armkit.version import __version__
 
 _MONTHS = ("January", "February", "March", "April", "May", "June", "July", "August",
@@ -90,6 +94,87 @@ def meta_for_set(name: str, **kwargs) -> ReportMeta:
                       **kwargs)
 
 
+SUMMARY_HEADING = "Where the stated solution differs"
+
+
+def disagreements(results: Sequence[ProblemResult]) -> list[tuple[ProblemResult, Reference]]:
+    """Return every ``(problem, reference)`` whose stated answer armkit does not confirm."""
+    return [(r, ref) for r in results if not failed(r) for ref in r.references
+            if not ref.agrees]
+
+
+def reader_findings(result: ProblemResult) -> list[str]:
+    """Return the findings a reader sees: those that do not repeat a reference card.
+
+    results.json keeps every finding; the report shows each reference's explanation
+    once, on its card.
+    """
+    details = [" ".join(ref.detail.split()) for ref in result.references if ref.detail]
+    out = []
+    for finding in result.findings:
+        flat = " ".join(finding.split())
+        if not any(d and d in flat for d in details):
+            out.append(finding)
+    return out
+
+
+def difference(stated: Any, computed: Any) -> Any:
+    """Return ``computed - stated`` when both are numbers or formulas of one shape, else None.
+
+    Symbolic differences are expanded and simplified within a small budget; a large
+    one is not shown (``None``).
+    """
+    try:
+        if isinstance(stated, bool) or isinstance(computed, bool):
+            return None
+        if isinstance(stated, (sp.Basic, sp.MatrixBase)) or isinstance(
+                computed, (sp.Basic, sp.MatrixBase)):
+            a, b = _matrix(stated), _matrix(computed)
+            if a is None or b is None:
+                return None
+            if a.shape != b.shape and a.shape == b.T.shape:
+                b = b.T
+            if a.shape != b.shape or sum(sp.count_ops(e) for e in a) + sum(
+                    sp.count_ops(e) for e in b) > DIFFERENCE_OPS:
+                return None
+            d = (b - a).applyfunc(_simplified)
+            return d[0, 0] if d.shape == (1, 1) else d
+        a_num = np.asarray(stated, dtype=float)
+        b_num = np.asarray(computed, dtype=float)
+        if a_num.size == b_num.size and a_num.size > 0:
+            return (b_num.reshape(a_num.shape) - a_num) if a_num.size > 1 else float(
+                b_num.reshape(-1)[0] - a_num.reshape(-1)[0])
+    except (TypeError, ValueError, AttributeError):
+        return None
+    return None
+
+
+def _simplified(expr: sp.Expr) -> sp.Expr:
+    """Return a difference in short form: expanded, :math:`s^2 + c^2` folded, factored."""
+    expanded = sp.expand(expr)
+    if expanded == 0:
+        return sp.Integer(0)
+    folded = min((pythagoras(expanded, keep=keep) for keep in (sp.sin, sp.cos)),
+                 key=sp.count_ops)
+    return sp.factor(sp.cancel(folded))
+
+
+DIFFERENCE_OPS = 400
+"""Largest formulas (SymPy operations, both sides) whose difference a card shows."""
+
+
+def _matrix(value: Any) -> sp.Matrix | None:
+    if isinstance(value, sp.MatrixBase):
+        return sp.Matrix(value)
+    if isinstance(value, sp.Basic):
+        return sp.Matrix([[value]])
+    try:
+        return sp.Matrix(np.asarray(value, dtype=float).reshape(
+            np.shape(value) if np.ndim(value) == 2 else (-1, 1)))
+    except (TypeError, ValueError):
+        return None
+
+
 def failed(result: ProblemResult) -> bool:
     """Return whether the problem could not be solved (its ``error`` is set)."""
     return bool(getattr(result, "error", ""))
@@ -139,7 +224,7 @@ def sections(result: ProblemResult) -> list[tuple[str, str]]:
         out.append(("results", "Results"))
     if result.references:
         out.append(("references", "Reference comparison"))
-    if result.findings:
+    if reader_findings(result):
         out.append(("findings", "Findings"))
     if result.figures:
         out.append(("figures", "Figures"))

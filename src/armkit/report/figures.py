@@ -8,7 +8,9 @@ that leaves the output directory or names a missing file is reported, not read.
 from __future__ import annotations
 
 import base64
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any, Iterator
 
 from armkit.results import Figure
 
@@ -52,3 +54,40 @@ def data_uri(path: Path) -> str:
         raise ValueError(f"cannot embed {path.name}: expected one of {', '.join(MEDIA_TYPES)}")
     encoded = base64.b64encode(path.read_bytes()).decode("ascii")
     return f"data:{media_type};base64,{encoded}"
+
+
+FIGURE_STYLE: dict[str, Any] = {
+    "font.size": 9.0,
+    "axes.titlesize": 10.0,
+    "axes.labelsize": 9.0,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "legend.fontsize": 7.5,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.5,
+    "savefig.dpi": 110.0,
+    "savefig.bbox": "tight",
+    "svg.fonttype": "none",
+}
+"""One look for every figure of the report (Matplotlib rcParams)."""
+
+
+@contextmanager
+def figure_style() -> Iterator[None]:
+    """Draw figures in :data:`FIGURE_STYLE` inside this context (restored on exit).
+
+    ``armkit solve`` wraps every problem's solve in it; figure code may still set sizes
+    of its own where a figure needs them.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> with figure_style():
+    ...     matplotlib.rcParams["axes.titlesize"]
+    10.0
+    """
+    import matplotlib.style
+
+    with matplotlib.style.context(FIGURE_STYLE):
+        yield

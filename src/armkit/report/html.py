@@ -13,10 +13,14 @@ from typing import Sequence
 
 from armkit.report.document import (
     INTRODUCTION,
+    SUMMARY_HEADING,
     VERIFICATION,
     ReportMeta,
     anchor,
+    difference,
+    disagreements,
     failed,
+    reader_findings,
     reference_summary,
     sections,
     status_word,
@@ -24,7 +28,7 @@ from armkit.report.document import (
 from armkit.report.figures import data_uri, figure_file
 from armkit.report.markup import block_html, inline_html
 from armkit.report.mathml import to_mathml
-from armkit.report.values import value_html
+from armkit.report.values import key_html, value_html
 from armkit.results import ProblemResult
 
 CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'"
@@ -40,7 +44,8 @@ def _esc(text: str) -> str:
 
 
 def _toc(results: Sequence[ProblemResult]) -> str:
-    items = ['<li><a href="#introduction">About this report</a></li>']
+    items = [f'<li><a href="#differences">{SUMMARY_HEADING}</a></li>',
+             '<li><a href="#introduction">About this report</a></li>']
     for result in results:
         subs = "".join(f'<li><a href="#{anchor(result, key)}">{heading}</a></li>'
                        for key, heading in sections(result))
@@ -82,6 +87,30 @@ def _introduction(results: Sequence[ProblemResult], meta: ReportMeta) -> str:
             f"{_overview(results, meta)}</section>")
 
 
+def summary_html(results: Sequence[ProblemResult]) -> str:
+    """Return the section that lists every disagreement: stated, computed, why."""
+    found = disagreements(results)
+    if not found:
+        checked = sum(len(r.references) for r in results)
+        body = (f"<p>Every one of the {checked} stated answers agrees with armkit.</p>"
+                if checked else "<p>No problem states answers to compare with.</p>")
+    else:
+        rows = "".join(
+            f'<li class="difference"><p class="what"><a href="#{anchor(r, "references")}">'
+            f'<span class="pid">{_esc(r.id)}</span></a> {key_html(ref.name, True)}</p>'
+            f'<div class="pair"><div><p class="label">stated</p><div class="value">'
+            f'{value_html(ref.stated)}</div></div><div><p class="label">computed</p>'
+            f'<div class="value">{value_html(ref.computed)}</div></div></div>'
+            f'<p class="reason"><span class="label">why</span> {inline_html(ref.detail)}</p>'
+            "</li>" for r, ref in found)
+        body = (f"<p>{len(found)} stated answer{'s' if len(found) != 1 else ''} "
+                "disagree with armkit's computation. One entry each: the stated value, the "
+                "computed one and the reason; the problem's reference comparison has the "
+                f'details.</p><ol class="differences">{rows}</ol>')
+    return (f'<section id="differences" class="differences"><h2>{SUMMARY_HEADING}</h2>'
+            f"{body}</section>")
+
+
 def _steps(result: ProblemResult) -> str:
     items = []
     for step in result.steps:
@@ -93,7 +122,7 @@ def _steps(result: ProblemResult) -> str:
 
 
 def _results_table(result: ProblemResult) -> str:
-    rows = "".join(f'<dt><code>{_esc(name)}</code></dt><dd>{value_html(value)}</dd>'
+    rows = "".join(f"<dt>{key_html(name, True)}</dt><dd>{value_html(value)}</dd>"
                    for name, value in result.results.items())
     return f'<dl class="results">{rows}</dl>'
 
@@ -106,13 +135,17 @@ def _references_table(result: ProblemResult) -> str:
     for ref in result.references:
         verdict = "agrees" if ref.agrees else "disagrees"
         mark = "✔" if ref.agrees else "✘"
+        delta = None if ref.agrees else difference(ref.stated, ref.computed)
+        delta_html = ("" if delta is None else
+                      '<div class="ref-difference"><p class="label">computed − stated</p>'
+                      f'<div class="value">{value_html(delta)}</div></div>')
         cards.append(
-            f'<div class="ref ref-{verdict}"><p class="ref-head"><code>{_esc(ref.name)}</code> '
+            f'<div class="ref ref-{verdict}"><p class="ref-head">{key_html(ref.name, True)} '
             f'<span class="verdict verdict-{verdict}">{mark} {verdict}</span></p>'
             f'<p class="reason">{inline_html(ref.detail)}</p><div class="ref-values">'
             f'<div><p class="label">stated</p><div class="value">{value_html(ref.stated)}</div>'
             f'</div><div><p class="label">computed</p><div class="value">'
-            f"{value_html(ref.computed)}</div></div></div></div>")
+            f"{value_html(ref.computed)}</div></div>{delta_html}</div></div>")
     return f'<div class="references">{"".join(cards)}</div>'
 
 
@@ -165,7 +198,8 @@ def problem_html(result: ProblemResult, directory: Path) -> str:
             body = _references_table(result)
         elif key == "findings":
             body = ('<ul class="findings">' + "".join(f"<li>{inline_html(f)}</li>"
-                                                       for f in result.findings) + "</ul>")
+                                                       for f in reader_findings(result))
+                    + "</ul>")
         else:
             body = _figures(result, directory)
         parts.append(f'<section class="part part-{key}" id="{anchor(result, key)}">'
@@ -199,7 +233,8 @@ def render_html(results: Sequence[ProblemResult], directory: Path,
         f"<style>{stylesheet()}</style></head><body>"
         f'<header class="report-header"><h1>{inline_html(meta.title)}</h1>{subtitle}'
         f'<p class="run">{_esc(meta.run_line)}</p></header>'
-        f'<div class="layout">{_toc(results)}<main>{_introduction(results, meta)}{body}</main>'
+        f'<div class="layout">{_toc(results)}<main>{summary_html(results)}'
+        f"{_introduction(results, meta)}{body}</main>"
         "</div>"
         f'<footer><p>{_esc(meta.run_line)}. Math is MathML; figures are embedded; the page '
         "needs no network and runs no script.</p></footer></body></html>\n"

@@ -10,15 +10,19 @@ from typing import Sequence
 
 from armkit.report.document import (
     INTRODUCTION,
+    SUMMARY_HEADING,
     VERIFICATION,
     ReportMeta,
+    difference,
+    disagreements,
     failed,
+    reader_findings,
     reference_summary,
     sections,
     status_word,
 )
 from armkit.report.figures import figure_file
-from armkit.report.values import flatten, grid, md_cell, value_markdown
+from armkit.report.values import flatten, grid, key_markdown, md_cell, value_markdown
 from armkit.results import ProblemResult
 
 
@@ -66,6 +70,29 @@ def _overview(results: Sequence[ProblemResult], meta: ReportMeta) -> str:
                   rows)
 
 
+def _difference_cell(ref) -> str:
+    delta = None if ref.agrees else difference(ref.stated, ref.computed)
+    return "" if delta is None else value_markdown(delta)
+
+
+def summary_markdown(results: Sequence[ProblemResult]) -> list[str]:
+    """Return the lines of the section that lists every disagreement."""
+    found = disagreements(results)
+    out = [f"## {SUMMARY_HEADING}", ""]
+    if not found:
+        checked = sum(len(r.references) for r in results)
+        out += [f"Every one of the {checked} stated answers agrees with armkit." if checked
+                else "No problem states answers to compare with.", ""]
+        return out
+    out += [f"{len(found)} stated answer{'s' if len(found) != 1 else ''} disagree with "
+            "armkit's computation: the stated value, the computed one and the reason.", ""]
+    rows = [[f"[{r.id}](#{_slug(_heading(r))})", key_markdown(ref.name, True),
+             value_markdown(ref.stated), value_markdown(ref.computed), md_cell(ref.detail)]
+            for r, ref in found]
+    out += [_table(["problem", "answer", "stated", "computed", "why they differ"], rows), ""]
+    return out
+
+
 def problem_markdown(result: ProblemResult, directory: Path) -> str:
     """Return the Markdown of one problem (solved or failed)."""
     out = [f"## {_heading(result)}", "",
@@ -91,22 +118,26 @@ def problem_markdown(result: ProblemResult, directory: Path) -> str:
             grids = {name: grid(value) for name, value in result.results.items()}
             plain = {name: value for name, value in result.results.items() if not grids[name]}
             if plain:
-                rows = [[f"`{name}`", value_markdown(value)] for name, value in flatten(plain)]
+                rows = [[key_markdown(name, True), value_markdown(value)]
+                        for name, value in flatten(plain)]
                 out += [_table(["result", "value"], rows), ""]
             for name, found in grids.items():
                 if found:
                     columns, names = found
-                    rows = [[f"`{row}`"] + [value_markdown(c[row]) if row in c else ""
-                                            for c in columns.values()] for row in names]
-                    out += [f"`{name}`:", "", _table([""] + [md_cell(c) for c in columns], rows),
-                            ""]
+                    rows = [[key_markdown(row)] + [value_markdown(c[row]) if row in c else ""
+                                                   for c in columns.values()] for row in names]
+                    out += [f"{key_markdown(name, True)}:", "",
+                            _table([""] + [key_markdown(c) for c in columns], rows), ""]
         elif key == "references":
-            rows = [[f"`{ref.name}`", value_markdown(ref.stated), value_markdown(ref.computed),
+            rows = [[key_markdown(ref.name, True), value_markdown(ref.stated),
+                     value_markdown(ref.computed), _difference_cell(ref),
                      "✔ agrees" if ref.agrees else "✘ **disagrees**", md_cell(ref.detail)]
                     for ref in result.references]
-            out += [_table(["name", "stated", "computed", "verdict", "reason"], rows), ""]
+            out += [_table(["answer", "stated", "computed", "computed − stated", "verdict",
+                            "reason"], rows), ""]
         elif key == "findings":
-            out += [f"- {' '.join(finding.split())}" for finding in result.findings] + [""]
+            out += [f"- {' '.join(finding.split())}" for finding in reader_findings(result)]
+            out += [""]
         else:
             for index, figure in enumerate(result.figures, start=1):
                 label = f"Figure {result.id}.{index}"
@@ -126,12 +157,13 @@ def render_markdown(results: Sequence[ProblemResult], directory: Path,
     if meta.subtitle:
         out += [meta.subtitle, ""]
     out += [f"*{meta.run_line}*", "", "## Contents", "",
+            f"- [{SUMMARY_HEADING}](#{_slug(SUMMARY_HEADING)})",
             "- [About this report](#about-this-report)"]
     for r in results:
         out.append(f"- [{_heading(r)}](#{_slug(_heading(r))})"
                    + (" — **failed**" if failed(r) else ""))
-    out += ["", "## About this report", "", INTRODUCTION, "", "### How each result was verified",
-            "", VERIFICATION, ""]
+    out += ["", *summary_markdown(results), "## About this report", "", INTRODUCTION, "",
+            "### How each result was verified", "", VERIFICATION, ""]
     n_failed = sum(1 for r in results if failed(r))
     if n_failed:
         out += [f"**{n_failed} of {len(results)} problems failed**; their sections say why "

@@ -7,6 +7,7 @@ everywhere), the summary table to standard output.
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -25,8 +26,11 @@ from rich.progress import (
 from rich.table import Table
 from rich.text import Text
 
-from armkit.report.document import failed, reference_counts
+from armkit.report.document import SUMMARY_HEADING, disagreements, failed, reference_counts
+from armkit.report.labels import label
+from armkit.report.values import classify, format_number
 from armkit.results import ProblemResult
+from armkit.symbolic.latex import numbers_tex
 
 
 def _console(stderr: bool) -> Console:
@@ -114,7 +118,7 @@ def summary_table(results: Sequence[ProblemResult], durations: Mapping[str, floa
             refs = Text("—")
         else:
             status = Text("solved", style="green")
-            key = Text(r.summary or "—")
+            key = Text(plain_math(r.summary) if r.summary else "—")
             agree, disagree = reference_counts(r)
             refs = Text(f"{agree}/{agree + disagree} agree" if agree + disagree else "—",
                         style="yellow" if disagree else "")
@@ -123,11 +127,88 @@ def summary_table(results: Sequence[ProblemResult], durations: Mapping[str, floa
     return table
 
 
+_TEX = (
+    (re.compile(r"\\(?:left|right|,|;|!|quad)"), ""),
+    (re.compile(r"\\(?:text|mathrm|operatorname)\{([^{}]*)\}"), r"\1"),
+    (re.compile(r"\\dot\{([^{}]*)\}"), "\\1\u0307"),
+    (re.compile(r"\\ddot\{([^{}]*)\}"), "\\1\u0308"),
+    (re.compile(r"\\frac\{([^{}]*)\}\{([^{}]*)\}"), r"(\1)/(\2)"),
+    (re.compile(r"\\begin\{[pb]?matrix\}"), "["),
+    (re.compile(r"\\end\{[pb]?matrix\}"), "]"),
+    (re.compile(r"\\\\"), "; "),
+    (re.compile(r"\s*&\s*"), ", "),
+    (re.compile(r"\^\{2\}|\^2"), "²"),
+    (re.compile(r"\^\{([^{}]*)\}"), r"^\1"),
+    (re.compile(r"_\{([^{}]*)\}"), r"\1"),
+    (re.compile(r"\\cdot"), "·"),
+    (re.compile(r"\\(?:ne|neq)\b"), "≠"),
+    (re.compile(r"\\le\b"), "≤"),
+    (re.compile(r"\\ge\b"), "≥"),
+    (re.compile(r"\\det\b"), "det"),
+    (re.compile(r"\\ddot ([a-z])"), "\\1\u0308"),
+    (re.compile(r"\\dot ([a-z])"), "\\1\u0307"),
+    (re.compile(r"\\(lambda|pi|Delta|Omega|lVert|rVert)(?![A-Za-z])"), lambda m: {
+        "lambda": "λ", "pi": "π", "Delta": "Δ", "Omega": "Ω", "lVert": "‖",
+        "rVert": "‖"}[m.group(1)]),
+)
+_BRACES = re.compile(r"[{}$]")
+
+
+def plain_math(text: str) -> str:
+    r"""Return Markdown-with-TeX text as plain terminal text (``\dot{q}_{1}`` -> ``q̇1``).
+
+    Examples
+    --------
+    >>> plain_math(r"stated $\frac{q_{2}^{2}}{2}$")
+    'stated (q2²)/(2)'
+    """
+    for _ in range(3):  # nested fractions
+        for pattern, replacement in _TEX:
+            text = pattern.sub(replacement, text)
+    return " ".join(_BRACES.sub("", text).split())
+
+
+def _value_text(value) -> str:
+    form, payload = classify(value)
+    if form == "number":
+        return format_number(payload, 4)
+    if form == "bool":
+        return "yes" if payload else "no"
+    if form == "math":
+        return plain_math(payload)
+    if form == "array":
+        return plain_math(numbers_tex(payload))
+    if form == "none":
+        return "—"
+    if form == "list":
+        return ", ".join(_value_text(v) for v in payload)
+    return plain_math(str(payload))
+
+
+def _shorten(text: str, width: int) -> str:
+    return text if len(text) <= width else text[: width - 1].rstrip() + "…"
+
+
+def print_differences(results: Sequence[ProblemResult], console: Console) -> None:
+    """Print one line per stated answer that disagrees: stated, computed, why."""
+    found = disagreements(results)
+    if not found:
+        return
+    console.print(Text(f"{SUMMARY_HEADING} ({len(found)}):", style="bold yellow"))
+    for r, ref in found:
+        line = (f"  {r.id} {plain_math(label(ref.name))}: stated "
+                f"{_shorten(_value_text(ref.stated), 60)}, computed "
+                f"{_shorten(_value_text(ref.computed), 60)} — "
+                f"{_shorten(plain_math(ref.detail), 220)}")
+        console.print(Text(line), soft_wrap=True)
+
+
 def print_summary(results: Sequence[ProblemResult], durations: Mapping[str, float],
                   target: Path, console: Console | None = None) -> None:
     """Print the summary table and where the output went."""
     console = console or _console(stderr=False)
     console.print(summary_table(results, durations))
+    print_differences(results, console)
     n_failed = sum(1 for r in results if failed(r))
     figures = target / "figures"
     n_figures = sum(1 for p in figures.iterdir() if p.is_file()) if figures.is_dir() else 0

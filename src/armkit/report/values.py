@@ -24,6 +24,7 @@ from typing import Any, Mapping
 import numpy as np
 import sympy as sp
 
+from armkit.report.labels import label
 from armkit.report.markup import inline_html
 from armkit.report.mathml import to_mathml
 from armkit.symbolic.latex import latex
@@ -122,6 +123,8 @@ def classify(value: Any) -> tuple[str, Any]:
         return "number", value
     if isinstance(value, str):
         return "text", value
+    if isinstance(value, sp.MatrixBase) and value.shape == (1, 1):
+        return classify(value[0, 0])  # a 1 x 1 matrix reads as its scalar
     if isinstance(value, (sp.MatrixBase, sp.Basic)):
         if isinstance(value, sp.Basic) and value.is_number and not value.free_symbols:
             if value.is_Integer:
@@ -140,6 +143,8 @@ def classify(value: Any) -> tuple[str, Any]:
         return "mapping", value
     array = _numeric_array(value)
     if array is not None:
+        if array.size == 1:
+            return "number", array.reshape(-1)[0].item()
         return "array", array
     if isinstance(value, np.ndarray):
         return "list", value.tolist()
@@ -205,13 +210,30 @@ def _grid_html(payload: Mapping, depth: int) -> str:
     if found is None:
         return ""
     inner, rows = found
-    head = "<th></th>" + "".join(f'<th scope="col">{html.escape(c)}</th>' for c in inner)
+    head = "<th></th>" + "".join(f'<th scope="col">{key_html(c)}</th>' for c in inner)
     body = "".join(
-        f'<tr><th scope="row">{html.escape(r)}</th>'
+        f'<tr><th scope="row">{key_html(r)}</th>'
         + "".join(f"<td>{value_html(m.get(r), depth + 1) if r in m else ''}</td>"
                   for m in inner.values()) + "</tr>" for r in rows)
     return (f'<table class="grid nested"><thead><tr>{head}</tr></thead><tbody>{body}</tbody>'
             "</table>")
+
+
+def key_html(key: Any, symbols: bool = False) -> str:
+    """Return a result key's reader-facing name (:func:`label`), the key as its tooltip.
+
+    ``symbols``: name formula keys by their symbol (top-level results and references).
+    """
+    parts = str(key).split(".")
+    shown = " · ".join(inline_html(label(part, symbols and i == 0))
+                       for i, part in enumerate(parts))
+    return f'<span class="key" title="{html.escape(str(key), quote=True)}">{shown}</span>'
+
+
+def key_markdown(dotted: str, symbols: bool = False) -> str:
+    """Return the reader-facing name of a dotted key (``a.b`` -> ``label(a) · label(b)``)."""
+    return " · ".join(md_cell(label(part, symbols and i == 0))
+                      for i, part in enumerate(str(dotted).split(".")))
 
 
 def value_html(value: Any, depth: int = 0) -> str:
@@ -237,14 +259,14 @@ def value_html(value: Any, depth: int = 0) -> str:
         if grid:
             return grid
         rows = "".join(
-            f'<tr><th scope="row">{html.escape(str(k))}</th><td>{value_html(v, depth + 1)}</td>'
+            f'<tr><th scope="row">{key_html(k)}</th><td>{value_html(v, depth + 1)}</td>'
             "</tr>" for k, v in payload.items())
         return f'<table class="kv nested">{rows}</table>'
     if form == "records":
         columns: list[str] = []
         for record in payload:
             columns += [str(k) for k in record if str(k) not in columns]
-        head = "".join(f'<th scope="col">{html.escape(c)}</th>' for c in columns)
+        head = "".join(f'<th scope="col">{key_html(c)}</th>' for c in columns)
         body = ""
         for record in payload[:50]:
             by_name = {str(k): v for k, v in record.items()}
@@ -320,9 +342,11 @@ def value_markdown(value: Any, depth: int = 0) -> str:
                     f"max {format_number(np.max(array.real))}")
         return md_math(matrix_latex(array))
     if form == "mapping":
-        return "; ".join(f"{k}: {value_markdown(v, depth + 1)}" for k, v in flatten(payload))
+        return "; ".join(f"{key_markdown(k)}: {value_markdown(v, depth + 1)}"
+                         for k, v in flatten(payload))
     if form == "records":
         return "<br>".join(
-            "; ".join(f"{k}: {value_markdown(v, depth + 1)}" for k, v in record.items())
+            "; ".join(f"{key_markdown(k)}: {value_markdown(v, depth + 1)}"
+                      for k, v in record.items())
             for record in payload[:50])
     return ", ".join(value_markdown(v, depth + 1) for v in payload[:MAX_LIST * 4])

@@ -26,7 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-TidyStrategy = Literal["trigsimp", "joint-sums", "product-to-sum", "factor", "expand"]
+TidyStrategy = Literal["trigsimp", "joint-sums", "product-to-sum", "factor", "expand",
+                       "spatial-chain"]
 """The simplification algorithms of :func:`armkit.symbolic.tidy.tidy`.
 
 ``"trigsimp"``
@@ -46,6 +47,12 @@ TidyStrategy = Literal["trigsimp", "joint-sums", "product-to-sum", "factor", "ex
 ``"expand"``
     ``expand(e)``: a sum of simple terms. Used for the chain-rule entries of composed
     image features.
+``"spatial-chain"``
+    Expand, write even powers of ``cos`` by ``sin`` and, separately, of ``sin`` by
+    ``cos`` (identically-zero entries become 0, :math:`s^2 + c^2` folds), keep the
+    shorter, collect by trigonometric monomials and take the rational content out
+    (``l2**2*m2*cos(q2)**2/4``, not a sum of quarter terms). Used for DH chains with
+    symbolic parameters.
 """
 
 
@@ -122,6 +129,14 @@ CARTESIAN_TIDY = TidyBudget(
     "exceeds it is only expanded: collecting and the pythagoras rewrites grow with the "
     "number of terms and are the cost of this strategy.",
     strategy="product-to-sum")
+
+SPATIAL_CHAIN_TIDY = TidyBudget(
+    "spatial-chain tidy", 2500,
+    "Entries of M, C_k, S, c and g of DH chains with symbolic parameters: an entry whose "
+    "expansion exceeds this size is left expanded (collecting and the two pythagoras "
+    "rewrites grow with the number of terms), and an unexpanded input above four times "
+    "this size is kept as it is.",
+    strategy="spatial-chain")
 
 # -- steps inside the strategies ------------------------------------------------------------
 CONSTRAINED_FACTOR = Budget(
@@ -269,6 +284,7 @@ __all__ = [
     "CONSTRAINED_TRIG_EXPAND_FACTOR", "DYNAMICS_STEP_PRINT", "FEATURE_EXPAND",
     "INTERACTION_TIDY", "ISOTROPY_AT_POINT", "ISOTROPY_SOLVE", "LATEX_EXPORT",
     "PLANAR_BODIES_TIDY", "REDUNDANCY_SYMBOLIC", "REGION_CONDITION_SOLVE", "SINGULAR_FACTOR_SOLVE",
-    "SINGULAR_FACTOR_TIDY", "SINGULAR_MINORS_SOLVE", "SYMBOLIC_SKEW_CHECK", "SolveBudget",
+    "SINGULAR_FACTOR_TIDY", "SINGULAR_MINORS_SOLVE", "SPATIAL_CHAIN_TIDY", "SYMBOLIC_SKEW_CHECK",
+    "SolveBudget",
     "TRACKING_SYMBOLIC_CHECK", "TidyBudget", "TidyStrategy"
 ]

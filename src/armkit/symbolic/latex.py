@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 from typing import Callable
 
+import numpy as np
 import sympy as sp
 from sympy.printing.latex import LatexPrinter
 
@@ -100,3 +101,72 @@ def matrix_latex(matrix: sp.MatrixBase, entry: Callable[[sp.Basic], str] | None 
     show = entry if entry is not None else latex
     rows = [" & ".join(show(e) for e in matrix.row(i)) for i in range(matrix.rows)]
     return r"\left(\begin{matrix}" + r"\\".join(rows) + r"\end{matrix}\right)"
+
+
+def inline(expr: sp.Basic | sp.MatrixBase) -> str:
+    r"""Return ``$...$``: an expression as inline math for reader-facing text.
+
+    Findings and reference details are Markdown with TeX math (MathML in the HTML
+    report, LaTeX in ``report.md``), so formulas in them are written this way, never as
+    Python text (``q2**2``).
+
+    Examples
+    --------
+    >>> inline(sp.Symbol("q2") ** 2 / 2)
+    '$\\frac{q_{2}^{2}}{2}$'
+    """
+    return f"${latex(expr)}$"
+
+
+def equation(lhs: sp.Basic | sp.MatrixBase, rhs: sp.Basic | sp.MatrixBase | int = 0,
+             relation: str = "=") -> str:
+    r"""Return ``$lhs = rhs$`` (or another ``relation``: ``"<"``, ``r"\ne"``, ...).
+
+    Examples
+    --------
+    >>> equation(sp.Symbol("d2") + sp.Symbol("q2"))
+    '$d_{2} + q_{2} = 0$'
+    """
+    return f"${latex(lhs)} {relation} {latex(sp.sympify(rhs))}$"
+
+
+def number_tex(value: float, digits: int = 4) -> str:
+    r"""Return one number as LaTeX with ``digits`` significant digits (``10^{k}`` exponents).
+
+    Examples
+    --------
+    >>> number_tex(1.5e-7)
+    '1.5 \\cdot 10^{-7}'
+    >>> number_tex(-0.0)
+    '0'
+    """
+    text = f"{float(value):.{digits}g}"
+    if text in ("-0", "0"):
+        return "0"
+    if text in ("inf", "-inf", "nan"):
+        return {"inf": r"\infty", "-inf": r"-\infty", "nan": r"\text{nan}"}[text]
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        return rf"{mantissa} \cdot 10^{{{int(exponent)}}}"
+    return text
+
+
+def numbers_tex(value, digits: int = 4) -> str:
+    r"""Return numbers as LaTeX: a scalar, a column for a vector, a ``pmatrix`` for a matrix.
+
+    A 1 × 1 array prints as its scalar.
+
+    Examples
+    --------
+    >>> numbers_tex([[6.875, -0.5], [-0.5, 0.5]])
+    '\\begin{pmatrix}6.875 & -0.5 \\\\ -0.5 & 0.5\\end{pmatrix}'
+    >>> numbers_tex([[2.0]])
+    '2'
+    """
+    array = np.asarray(value, dtype=float)
+    if array.size == 1:
+        return number_tex(array.reshape(-1)[0], digits)
+    if array.ndim == 1:
+        array = array.reshape(-1, 1)
+    body = r" \\ ".join(" & ".join(number_tex(x, digits) for x in row) for row in array)
+    return rf"\begin{{pmatrix}}{body}\end{{pmatrix}}"

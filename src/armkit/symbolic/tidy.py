@@ -11,6 +11,9 @@ prints best, and changing one would change printed results.
 ``"joint-sums"`` (:data:`~armkit.symbolic.budgets.CONSTRAINED_TIDY`)
     Collect after writing even powers of ``cos`` by ``sin``, try small candidates
     factored, and prefer sines and cosines of joint sums (``s12``) over differences.
+``"spatial-chain"`` (:data:`~armkit.symbolic.budgets.SPATIAL_CHAIN_TIDY`)
+    Both pythagoras rewrites of the expansion, the shorter collected by trigonometric
+    monomials with its rational content taken out: DH chains with symbolic parameters.
 ``"product-to-sum"`` (:data:`~armkit.symbolic.budgets.CARTESIAN_TIDY`)
     No ``trigsimp``: the shortest of the expansion, its two pythagoras forms and (small
     inputs) its product-to-sum forms, collected by monomials; small results factored.
@@ -231,10 +234,43 @@ def _expand_form(expr: sp.Expr, max_ops: int) -> sp.Expr:
     return sp.expand(expr)
 
 
+def _spatial_chain_form(expr: sp.Expr, max_ops: int) -> sp.Expr:
+    """Run the ``"spatial-chain"`` strategy (see the module docstring).
+
+    Examples
+    --------
+    >>> q1, q2, l2, m2 = sp.symbols("q1 q2 l2 m2")
+    >>> s1, c1, c2 = sp.sin(q1), sp.cos(q1), sp.cos(q2)
+    >>> _spatial_chain_form(l2**2*m2*s1**2*c2**2/4 + l2**2*m2*c1**2*c2**2/4, 2500)
+    l2**2*m2*cos(q2)**2/4
+    >>> a1 = sp.Symbol("a1")
+    >>> _spatial_chain_form(a1*s1**4/12 + a1*s1**2*c1**2/6 + a1*c1**4/12, 2500)
+    a1/12
+    """
+    expr = sp.sympify(expr)
+    if sp.count_ops(expr) > 4 * max_ops:
+        return expr
+    expanded = sp.expand(expr)
+    if expanded == 0 or sp.count_ops(expanded) > max_ops:
+        return expanded
+    if not expanded.has(sp.sin, sp.cos):
+        return sp.factor_terms(expanded)
+    best = None
+    for keep in (sp.sin, sp.cos):
+        reduced = pythagoras(expanded, keep=keep)
+        if reduced == 0:
+            return sp.Integer(0)
+        collected = sp.factor_terms(collect_terms(reduced))
+        if best is None or sp.count_ops(collected) < sp.count_ops(best):
+            best = collected
+    return best if best is not None else expanded
+
+
 _STRATEGIES: dict[TidyStrategy, Callable[[sp.Expr, int], sp.Expr]] = {
     "trigsimp": _trigsimp_form,
     "joint-sums": _joint_sum_form,
     "product-to-sum": _product_to_sum_form,
     "factor": _factor_form,
     "expand": _expand_form,
+    "spatial-chain": _spatial_chain_form,
 }

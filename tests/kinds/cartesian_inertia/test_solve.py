@@ -39,7 +39,7 @@ def test_ex3_gives_every_result_name_and_exports_to_json(ex3):
     assert RESULT_NAMES <= set(result.results)
     payload = json.loads(json.dumps(result.to_json()))
     assert payload["results"]["M"]["sympy"].startswith("Matrix(")
-    assert payload["results"]["singularities"] == ["d2 + q2 = 0"]
+    assert payload["results"]["singularities"] == ["$d_{2} + q_{2} = 0$"]
     for figure in result.figures:
         assert (out / figure.path).is_file() and figure.path.endswith(".svg")
     assert len(result.figures) == 3 and result.steps and result.statement
@@ -59,7 +59,7 @@ def test_ex3_numbers_are_computed_not_copied(ex3):
     assert checks[(1.0, 0.0)]["parallel"] and checks[(0.0, 1.0)]["parallel"]
     assert not checks[(1.0, 1.0)]["parallel"]
     np.testing.assert_allclose(checks[(1.0, 1.0)]["acceleration"], [1 / 0.520408163, 2.0])
-    assert r["isotropic_configurations_value"] == ["q2 = 3.5 (any q1)"]
+    assert r["isotropic_configurations_value"] == ["$q_{2} = 3.5$ (any $q_{1}$)"]
 
 
 @pytest.mark.slow
@@ -74,11 +74,14 @@ def test_ex3_reference_comparison_says_where_the_seed_slips(ex3):
     assert not any(verdict[n].agrees for n in disagree)
     assert "6.875" in verdict["M_value"].detail and "6.625" in verdict["M_value"].detail
     assert "does not follow from the stated formula" in verdict["M_value"].detail
-    assert "without the term I1 (= 0.25)" in verdict["M_value"].detail
-    assert "I1 = 0 (given 0.25)" in verdict["isotropic"].detail
+    assert "without the term $I_{1} = 0.25$" in verdict["M_value"].detail
+    assert "$I_{1} = 0$ (given $0.25$)" in verdict["isotropic"].detail
     assert "inherits the stated M(q*)" in verdict["Mp_value"].detail
-    assert "q2 = 3.5" in verdict["isotropic"].detail
-    assert "I2*(dq1 - dq2)*(dq1 + dq2)/2" in verdict["T2"].detail
+    assert "$q_{2} = 3.5$" in verdict["isotropic"].detail
+    assert (r"\text{computed} - \text{stated} = \frac{I_{2} \left(\dot{q}_{1} - \dot{q}_{2}"
+            r"\right) \left(\dot{q}_{1} + \dot{q}_{2}\right)}{2}") in verdict["T2"].detail
+    for ref in verdict.values():  # reader text: TeX math, never Python syntax
+        assert "**" not in ref.detail and "sqrt(" not in ref.detail
     assert sum("DISAGREES" in f for f in result.findings) == len(disagree)
 
 
@@ -133,10 +136,10 @@ def test_redundant_arm_spec(tmp_path):
     """A redundant 3R spec: det(J J^T), M_p from the mobility, minor singular set."""
     result = solve_spec(parse_spec(REDUNDANT, "r.toml"), SolveContext("r", tmp_path))
     r = result.results
-    assert RESULT_NAMES <= set(r) and r["detJ_meaning"].startswith("det(J J^T)")
+    assert RESULT_NAMES <= set(r) and r["detJ_meaning"].startswith(r"$\det(J J^T)$")
     Mp = np.asarray(r["Mp_value"])
     np.testing.assert_allclose(np.linalg.inv(Mp), r["Mp_inverse_value"], rtol=1e-10)
-    assert any("q2 = 0, q3 = 0" in s for s in r["singular_configurations"])
+    assert any("$q_{2} = 0$, $q_{3} = 0$" in s for s in r["singular_configurations"])
 
 
 @pytest.mark.parametrize("old, new, message", [
@@ -188,9 +191,13 @@ def test_a_skeleton_symbol_without_value_is_refused_when_figures_are_drawn():
 
 
 def test_a_symbolic_skeleton_is_fine_when_nothing_is_drawn(tmp_path):
-    """Without numbers (I2 has no value) no figure is drawn, so the skeleton may stay symbolic."""
+    """Without numbers (I2 has no value) no figure is drawn, so the skeleton may stay symbolic.
+
+    (Its stated numbers go: a stated number armkit cannot compute is refused at its line.)
+    """
     text = _with_skeleton_k(EX3).replace("I2 = 0.875\n", "")
+    text = text[:text.index("\n[reference]")]
     result = solve_spec(parse_spec(text, "skel.toml"), SolveContext("skel", tmp_path))
-    assert result.summary.startswith("symbolic only") and not result.figures
+    assert result.summary.startswith("symbolic only") and not result.figures, result.summary
     assert any(f.startswith("No numbers: M(q) needs numeric values for I2") for f in
                result.findings)

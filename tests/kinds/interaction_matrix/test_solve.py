@@ -76,7 +76,9 @@ def test_ex2_references(ex2):
     refs = {r.name: r for r in result.references}
     assert refs["J"].agrees  # the seed's J_b is right
     assert not refs["null_motions"].agrees  # its two motions are not null motions
-    assert "V_y flipped" in refs["null_motions"].detail
+    assert "$V_y$ flipped" in refs["null_motions"].detail
+    # the computed value: J x for each stated motion (one row each), not nothing
+    assert refs["null_motions"].computed.shape == (2, 2)
     assert refs["nullity_at_least"].agrees
     assert any("null_motions: disagrees" in f for f in result.findings)
 

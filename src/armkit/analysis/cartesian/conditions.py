@@ -33,16 +33,21 @@ from armkit.symbolic.budgets import (
     SINGULAR_FACTOR_TIDY,
     SINGULAR_MINORS_SOLVE,
 )
+from armkit.symbolic.latex import equation, inline, latex, number_tex
 from armkit.symbolic.solve import bounded_solve
 from armkit.symbolic.tidy import tidy
 
 
-def describe_solution(solution: Mapping[sp.Symbol, sp.Expr], unknowns: Sequence[sp.Symbol]
-                      ) -> str:
-    """``"q2 = -d2 (any q1)"`` for a solution dict."""
-    parts = [f"{sp.sstr(k)} = {sp.sstr(v)}" for k, v in sorted(
-        solution.items(), key=lambda kv: sp.default_sort_key(kv[0]))]
-    free = [sp.sstr(u) for u in unknowns if u not in solution]
+def describe_solution(solution: Mapping[sp.Symbol, sp.Expr], unknowns: Sequence[sp.Symbol],
+                      tex: bool = False) -> str:
+    """``"q2 = -d2 (any q1)"`` for a solution dict (``tex``: as TeX math in Markdown)."""
+    items = sorted(solution.items(), key=lambda kv: sp.default_sort_key(kv[0]))
+    if tex:
+        parts = [equation(k, v) for k, v in items]
+        free = [inline(u) for u in unknowns if u not in solution]
+    else:
+        parts = [f"{sp.sstr(k)} = {sp.sstr(v)}" for k, v in items]
+        free = [sp.sstr(u) for u in unknowns if u not in solution]
     text = ", ".join(parts) if parts else "every configuration"
     if parts and free:
         text += f" (any {', '.join(free)})"
@@ -69,6 +74,15 @@ class Singularity:
     expr: sp.Expr
     solutions: tuple[str, ...] = ()
     note: str = ""
+    solutions_tex: tuple[str, ...] = ()
+    """The solutions as Markdown with TeX math, for the report."""
+
+    @property
+    def condition_tex(self) -> str:
+        """The condition as TeX math (``$d_{2} + q_{2} = 0$``)."""
+        if self.condition.startswith("all "):
+            return self.condition
+        return equation(self.expr)
 
 
 def singular_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
@@ -96,8 +110,9 @@ def singular_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
             outcome = bounded_solve([factor], unknowns, max_ops=budget.max_ops,
                                     max_unknowns=budget.max_unknowns, timeout=budget.timeout)
             described = tuple(describe_solution(s, q) for s in outcome.solutions or [])
+            tex = tuple(describe_solution(s, q, tex=True) for s in outcome.solutions or [])
             found.append(Singularity(f"{sp.sstr(factor)} = 0", factor, described,
-                                     outcome.note))
+                                     outcome.note, tex))
         return tuple(found)
     J = sp.Matrix(ci.J)
     minors = []
@@ -110,9 +125,10 @@ def singular_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
     outcome = bounded_solve(minors, unknowns, max_ops=budget.max_ops,
                             max_unknowns=budget.max_unknowns, timeout=budget.timeout)
     described = tuple(describe_solution(s, q) for s in outcome.solutions or [])
+    tex = tuple(describe_solution(s, q, tex=True) for s in outcome.solutions or [])
     names = f"all {J.rows}x{J.rows} minors of J vanish"
     return (Singularity(f"{names}: " + ", ".join(f"{sp.sstr(m)} = 0" for m in minors),
-                        ci.detJ, described, outcome.note),)
+                        ci.detJ, described, outcome.note, tex),)
 
 
 @dataclass(frozen=True)
@@ -140,6 +156,9 @@ class IsotropyConditions:
     note: str
     at_point: tuple[sp.Expr, ...] = ()
     at_point_parameters: tuple[str, ...] = ()
+    solutions_tex: tuple[str, ...] = ()
+    solution_values_tex: tuple[str, ...] = ()
+    at_point_parameters_tex: tuple[str, ...] = ()
 
 
 def isotropy_equations(ci: CartesianInertia) -> tuple[sp.Expr, ...]:
@@ -181,12 +200,14 @@ def isotropy_conditions(ci: CartesianInertia,
     outcome = bounded_solve(equations, unknowns, max_ops=ISOTROPY_SOLVE.max_ops,
                             max_unknowns=ISOTROPY_SOLVE.max_unknowns, timeout=timeout)
     described = tuple(describe_solution(s, q) for s in outcome.solutions or [])
-    numeric = []
+    described_tex = tuple(describe_solution(s, q, tex=True) for s in outcome.solutions or [])
+    numeric, numeric_tex = [], []
     for s in outcome.solutions or []:
         values = {k: v.subs(params) for k, v in s.items()}
-        numeric.append(describe_solution(
-            {k: sp.Symbol(f"{float(v):.6g}") if v.is_number and v.is_real else v
-             for k, v in values.items()}, q))
+        shown = {k: sp.Symbol(f"{float(v):.6g}") if v.is_number and v.is_real else v
+                 for k, v in values.items()}
+        numeric.append(describe_solution(shown, q))
+        numeric_tex.append(describe_solution(shown, q, tex=True))
     at_point: tuple[sp.Expr, ...] = ()
     if q_value is not None:
         values = {qi: sp.nsimplify(v, rational=True) for qi, v in zip(q, q_value, strict=True)}
@@ -195,11 +216,12 @@ def isotropy_conditions(ci: CartesianInertia,
             at_point = tuple(e for e in (sp.factor(tidy(e, CARTESIAN_TIDY)) for e in reduced)
                              if e != 0)
     return IsotropyConditions(equations, described, tuple(numeric), outcome.note, at_point,
-                              _parameter_values(at_point, params))
+                              _parameter_values(at_point, params), described_tex,
+                              tuple(numeric_tex), _parameter_values(at_point, params, tex=True))
 
 
-def _parameter_values(at_point: Sequence[sp.Expr], params: Mapping[sp.Symbol, float]
-                      ) -> tuple[str, ...]:
+def _parameter_values(at_point: Sequence[sp.Expr], params: Mapping[sp.Symbol, float],
+                      tex: bool = False) -> tuple[str, ...]:
     """Return parameter values that would make ``M_p`` isotropic at the point.
 
     For a single condition linear in a parameter: its value with the others as given, e.g.
@@ -215,5 +237,9 @@ def _parameter_values(at_point: Sequence[sp.Expr], params: Mapping[sp.Symbol, fl
         root = sp.solve(equation, symbol)
         others = {k: v for k, v in params.items() if k != symbol}
         if len(root) == 1 and not (value := root[0].subs(others)).free_symbols:
-            out.append(f"{symbol} = {float(value):.4g} (given {params[symbol]:.4g})")
+            if tex:
+                out.append(f"${latex(symbol)} = {number_tex(float(value))}$ (given "
+                           f"${number_tex(params[symbol])}$)")
+            else:
+                out.append(f"{symbol} = {float(value):.4g} (given {params[symbol]:.4g})")
     return tuple(out)

@@ -28,6 +28,7 @@ from armkit.symbolic.budgets import (
     REGION_CONDITION_SOLVE,
     SolveBudget,
 )
+from armkit.symbolic.latex import latex
 from armkit.symbolic.solve import bounded_solve
 from armkit.symbolic.tidy import tidy
 
@@ -50,6 +51,10 @@ class Family:
         """``q1 = 0, q2 = π``."""
         return ", ".join(f"{s} = {sp.sstr(v)}" for s, v in self.values.items())
 
+    def tex(self) -> str:
+        r"""``$q_{1} = 0$, $q_{2} = \pi$`` (Markdown with TeX math, for the report)."""
+        return ", ".join(f"${latex(s)} = {latex(v)}$" for s, v in self.values.items())
+
 
 @dataclass(frozen=True)
 class Reachability:
@@ -68,6 +73,7 @@ class Reachability:
     region_share: float | None = None
     region_condition: tuple[str, ...] = ()
     witnesses: tuple[tuple[float, ...], ...] = ()
+    region_condition_tex: tuple[str, ...] = ()
 
 
 def _solve(equations: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
@@ -288,9 +294,11 @@ def _solved_condition(conditions: Sequence[sp.Expr], symbols: Sequence[sp.Symbol
     return out
 
 
-def region_condition(inequalities: Sequence[Inequality], symbol: sp.Symbol, value: sp.Expr
-                     ) -> tuple[str, ...]:
+def region_condition(inequalities: Sequence[Inequality], symbol: sp.Symbol, value: sp.Expr,
+                     tex: bool = False) -> tuple[str, ...]:
     """Return the inequalities after ``symbol = value``, without those that always hold.
+
+    ``tex``: as TeX math in Markdown (``$2 l_{1} - l_{2} < 0$``) for the report.
 
     >>> l1, l2, k = sp.symbols("l1 l2 k", positive=True)
     >>> region_condition([(l1, "<", k), (k, "<", l1 + l2)], k, l2 - l1)
@@ -304,7 +312,10 @@ def region_condition(inequalities: Sequence[Inequality], symbol: sp.Symbol, valu
         strict = op in ("<", ">")
         if (d.is_negative if strict else d.is_nonpositive):
             continue
-        out.append(f"{sp.sstr(d)} {'<' if strict else '<='} 0")
+        if tex:
+            out.append(f"${latex(d)} {'<' if strict else chr(92) + 'le'} 0$")
+        else:
+            out.append(f"{sp.sstr(d)} {'<' if strict else '<='} 0")
     return tuple(out)
 
 
@@ -401,8 +412,9 @@ def reachability(h: sp.MatrixBase, family: Family, q: Sequence[sp.Symbol],
                             rng, region_samples)
     share = region.hits / region.tried if region.tried else None
     condition = region_condition(inequalities, *region.used) if region.used else ()
+    tex = region_condition(inequalities, *region.used, tex=True) if region.used else ()
     return Reachability(family, conditions, at_params, witness, region.hits > 0,
-                        region.witness, share, condition, witnesses)
+                        region.witness, share, condition, witnesses, tex)
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ from armkit.kinds.base import ProgressTask
 from armkit.kinds.cartesian_inertia.inputs import CartesianInertiaInputs
 from armkit.kinds.cartesian_inertia.steps import body_kinetic_energies
 from armkit.model import derive_dynamics
+from armkit.symbolic.latex import number_tex
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,9 @@ def derive(inputs: CartesianInertiaInputs, progress: ProgressTask) -> Derivation
 
 def evaluate_numbers(inputs: CartesianInertiaInputs, ci: CartesianInertia
                      ) -> Numbers | NoNumbers:
-    """Evaluate at q* (``NoNumbers`` when a parameter has no numeric value)."""
+    """Evaluate at q* (``NoNumbers`` when a parameter has no numeric value or no q* is given)."""
+    if inputs.q is None:
+        return NoNumbers("no evaluation configuration: the spec has no [evaluate]")
     try:
         functions = CartesianFunctions.compile(ci)
     except (ModelError, SpecError) as exc:
@@ -134,7 +137,7 @@ def _route_difference(inputs: CartesianInertiaInputs, ci: CartesianInertia,
     if value.singular or ci.Mp is None or value.Mp is None:
         return None
     robot = inputs.robot
-    subs = {**dict(robot.params), **dict(zip(robot.q, inputs.q, strict=True))}
+    subs = {**dict(robot.params), **dict(zip(robot.q, np.asarray(inputs.q), strict=True))}
     symbolic_at = np.array(sp.Matrix(ci.Mp).subs(subs).evalf(), dtype=float)
     return float(np.abs(symbolic_at - value.Mp).max())
 
@@ -149,11 +152,14 @@ def isotropy_where(isotropy: IsotropyConditions) -> str:
     if isotropy.note:
         return f"not determined ({isotropy.note})"
     if isotropy.solutions:
-        pairs = zip(isotropy.solutions, isotropy.solution_values, strict=True)
-        return "; ".join(f"{a} [= {b}]" for a, b in pairs)
+        shown = isotropy.solutions_tex or isotropy.solutions
+        values = isotropy.solution_values_tex or isotropy.solution_values
+        pairs = zip(shown, values, strict=True)
+        return "; ".join(f"{a}, with the given parameters {b}" for a, b in pairs)
     return "nowhere (the isotropy equations have no solution)"
 
 
 def vector_text(vector: np.ndarray) -> str:
-    """``"(1, 0.5)"``: a vector with 4 significant digits."""
-    return "(" + ", ".join(f"{x:.4g}" for x in np.asarray(vector, float)) + ")"
+    """Return a vector with 4 significant digits as inline math (a row, ``(1, 0.5)``)."""
+    return ("$\\left(" + ", ".join(number_tex(x) for x in np.asarray(vector, float))
+            + "\\right)$")

@@ -21,6 +21,7 @@ from armkit.kinds.cartesian_inertia.analysis import (
     vector_text,
 )
 from armkit.kinds.cartesian_inertia.inputs import NUMERIC, CartesianInertiaInputs
+from armkit.symbolic.latex import equation, number_tex
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,8 @@ def computed_answers(inputs: CartesianInertiaInputs, derivation: Derivation,
         symbolic.update(mp_elements(ci.Mp, ci.m))
     symbolic.update({f"T{i}": T for i, T in enumerate(derivation.energies, start=1)})
     symbolic["T"] = sum(derivation.energies, sp.Integer(0))
-    subs = {**dict(robot.params), **dict(zip(robot.q, inputs.q, strict=True))}
+    at_q = {} if inputs.q is None else dict(zip(robot.q, inputs.q, strict=True))
+    subs = {**dict(robot.params), **at_q}
     if isinstance(numbers, NoNumbers):
         numeric = dict.fromkeys((*NUMERIC, "mobility_value"))
         return Computed(symbolic, numeric, subs, robot.q, derivation.singular_factors,
@@ -91,10 +93,11 @@ def computed_answers(inputs: CartesianInertiaInputs, derivation: Derivation,
 
 def _isotropy_at_point(derivation: Derivation, params: Mapping[sp.Symbol, float]) -> str:
     isotropy = derivation.isotropy
-    text = " and ".join(f"{sp.sstr(e)} = 0 (here {float(sp.N(e.subs(dict(params)))):.4g})"
+    text = " and ".join(f"{equation(e)} (here ${number_tex(float(sp.N(e.subs(dict(params)))))}$)"
                         for e in isotropy.at_point)
-    if isotropy.at_point_parameters:
-        text += " - e.g. " + ", or ".join(isotropy.at_point_parameters)
+    shown = isotropy.at_point_parameters_tex or isotropy.at_point_parameters
+    if shown:
+        text += " — e.g. " + ", or ".join(shown)
     return text
 
 
@@ -103,5 +106,5 @@ def _counterexample(numbers: Numbers) -> str:
     if not skew:
         return ""
     r = skew[0]
-    return (f"F = {vector_text(r.force)} gives p'' = {vector_text(r.acceleration)}, "
-            f"{r.angle_deg:.3g} deg off")
+    return (f"$F$ = {vector_text(r.force)} N gives $\\ddot p$ = {vector_text(r.acceleration)} "
+            f"m/s², {r.angle_deg:.3g}° off")

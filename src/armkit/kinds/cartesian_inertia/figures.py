@@ -9,6 +9,7 @@ x-y block of the mobility :math:`J M^{-1} J^T` when the task has more coordinate
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -101,7 +102,7 @@ def plot_at_point(path: Path, skeleton: np.ndarray, mobility: np.ndarray,
     ax.grid(alpha=0.3)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(_wrap(title), fontsize=10)
     if note:
         ax.text(0.02, 0.02, note, transform=ax.transAxes, fontsize=8, va="bottom",
                 bbox=dict(boxstyle="round", fc="white", ec="0.7", alpha=0.9))
@@ -110,6 +111,11 @@ def plot_at_point(path: Path, skeleton: np.ndarray, mobility: np.ndarray,
     fig.savefig(path, format="svg")
     plt.close(fig)
     return scale
+
+
+def _wrap(title: str, width: int = 52) -> str:
+    """Break a long title into lines that fit above the axes (and beside a colorbar)."""
+    return "\n".join(textwrap.wrap(title, width, break_on_hyphens=False)) or title
 
 
 def plot_grid(path: Path, skeletons: Sequence[np.ndarray], tips: np.ndarray,
@@ -140,7 +146,7 @@ def plot_grid(path: Path, skeletons: Sequence[np.ndarray], tips: np.ndarray,
     ax.grid(alpha=0.3)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(_wrap(title), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, format="svg")
     plt.close(fig)
@@ -162,7 +168,7 @@ def plot_isotropy_map(path: Path, axis1: np.ndarray, axis2: np.ndarray, index: n
     fig.colorbar(image, ax=ax, label=r"$\lambda_{min}/\lambda_{max}$ of $M_p$")
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
-    ax.set_title(title, fontsize=10)
+    ax.set_title(_wrap(title), fontsize=10)
     ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, format="svg")
@@ -239,7 +245,10 @@ def draw_figures(inputs: CartesianInertiaInputs, numbers: Numbers, directory: Pa
     SpecError
         Located at the skeleton (or the robot) when a point lacks a numeric value.
     """
-    robot, title, q = inputs.robot, inputs.spec.title, inputs.q
+    robot, title = inputs.robot, inputs.spec.title
+    if inputs.q is None:  # a symbolic-only problem: nothing to draw
+        return ()
+    q = inputs.q
     keys = ("evaluate", "skeleton") if inputs.skeleton is not None else ("robot",)
     try:
         skeleton = numeric_function(skeleton_points(robot, inputs.skeleton), [robot.q],
@@ -253,7 +262,8 @@ def draw_figures(inputs: CartesianInertiaInputs, numbers: Numbers, directory: Pa
                               configurations(q, axes)))
     if len(q) >= 2:
         fine = grid_axes(q, robot.joint_types, inputs.grid, map_points)
-        drawn.append(_isotropy_figure(directory, prefix, title, numbers.functions, fine, q))
+        drawn.append(_isotropy_figure(directory, prefix, title, numbers.functions, fine, q,
+                                      robot.joint_types))
     return tuple(Figure(f"figures/{name}", caption) for name, caption in drawn)
 
 
@@ -268,12 +278,12 @@ def _ellipses_figure(directory: Path, prefix: str, title: str, skeleton: Callabl
     name = f"{prefix}_ellipses.svg"
     scale = plot_at_point(directory / name, skeleton(q), value.mobility, JMinv,
                           [(r.force, r.acceleration) for r in numbers.responses],
-                          f"{title}: q* = {np.round(q, 4).tolist()}", note)
-    return name, ("The robot at q* with the ellipse of tip accelerations produced by unit "
-                  "forces (M_p^-1 F, axes along the eigenvectors of M_p), the dynamic "
-                  "manipulability ellipse (J M^-1 tau, unit torques) and each force's "
+                          f"{title}: q* = ({', '.join(f'{v:.4g}' for v in q)})", note)
+    return name, ("The robot at $q^*$ with the ellipse of tip accelerations produced by unit "
+                  "forces ($M_p^{-1} F$, axes along the eigenvectors of $M_p$), the dynamic "
+                  r"manipulability ellipse ($J M^{-1} \tau$, unit torques) and each force's "
                   "direction with its acceleration per unit force (scale "
-                  f"{scale:.3g} m per m/s^2).")
+                  f"{scale:.3g} m per m/s²).")
 
 
 def _grid_figure(directory: Path, prefix: str, title: str, skeleton: Callable,
@@ -285,16 +295,25 @@ def _grid_figure(directory: Path, prefix: str, title: str, skeleton: Callable,
               "configurations")
     return name, ("Ellipses of tip accelerations under unit forces at the tips of a grid of "
                   "configurations (the first joints over the ranges of the isotropy map, the "
-                  "others at q*), colored by the isotropy index of M_p (1 = isotropic).")
+                  "others at $q^*$), colored by the isotropy index of $M_p$ (1 = isotropic).")
 
 
 def _isotropy_figure(directory: Path, prefix: str, title: str, functions: CartesianFunctions,
-                     axes: list[np.ndarray], q: np.ndarray) -> tuple[str, str]:
+                     axes: list[np.ndarray], q: np.ndarray,
+                     joint_types: Sequence[str] = ("R", "R")
+                     ) -> tuple[str, str]:
     index = evaluate_grid(functions, configurations(q, axes))["isotropy_index"]
     name = f"{prefix}_isotropy.svg"
     shape = (len(axes[0]), len(axes[1]))
     plot_isotropy_map(directory / name, axes[0], axes[1], index.reshape(shape), q[:2],
-                      ("q1", "q2"), f"{title}: isotropy of M_p (other joints at q*)")
-    return name, ("Isotropy index (smallest over largest eigenvalue of M_p) over joints 1 and "
-                  "2, the star at q*: M_p is isotropic where the index is 1; it drops to 0 at "
-                  "singular configurations.")
+                      _joint_labels(joint_types),
+                      f"{title}: isotropy of $M_p$ (other joints at $q^*$)")
+    return name, ("Isotropy index (smallest over largest eigenvalue of $M_p$) over joints 1 "
+                  "and 2, the star at $q^*$: $M_p$ is isotropic where the index is 1; it "
+                  "drops to 0 at singular configurations.")
+
+
+def _joint_labels(joint_types: Sequence[str]) -> tuple[str, str]:
+    """Return the axis labels of joints 1 and 2 with units ([rad] or [m] if prismatic)."""
+    units = ["[m]" if str(t).upper().startswith("P") else "[rad]" for t in joint_types[:2]]
+    return f"$q_1$ {units[0]}", f"$q_2$ {units[1]}"

@@ -96,8 +96,9 @@ class CartesianInertiaInputs:
     spec : Spec
     robot : Robot
         With the mass (and inertia) of every link or body.
-    q : ndarray, shape (n,)
-        The evaluation configuration q* [rad or m].
+    q : ndarray, shape (n,), or None
+        The evaluation configuration q* [rad or m]; ``None`` without ``[evaluate]`` (a
+        purely symbolic problem: no numbers, no figures).
     forces : ndarray, shape (k, m)
         Tip forces whose accelerations are computed [N].
     task : {"position", "pose"}
@@ -113,7 +114,7 @@ class CartesianInertiaInputs:
 
     spec: Spec
     robot: Robot
-    q: np.ndarray
+    q: np.ndarray | None
     forces: np.ndarray
     task: Task
     skeleton: IM | None
@@ -139,11 +140,12 @@ def read(spec: Spec) -> CartesianInertiaInputs:
     if not robot.inertial:
         raise spec.error(("robot",), "cartesian-inertia needs the mass (and inertia) of every "
                          "link or body")
-    ev = spec.table("evaluate", required=True)
+    ev = spec.table("evaluate")
     ev.check_keys(EVALUATE_KEYS)
     task = _task(ev, robot)
     m = task_size(robot, task)
-    q = ev.vector("q", length=robot.n)
+    symbolic_only = "evaluate" not in spec.data
+    q = None if symbolic_only else ev.vector("q", length=robot.n)
     forces = ev.matrix("forces", np.vstack([np.eye(m), np.ones((1, m))]))
     if forces.shape[1] != m:
         raise ev.error("forces", f"[evaluate] forces must have {m} components each (the task "
@@ -155,9 +157,28 @@ def read(spec: Spec) -> CartesianInertiaInputs:
         raise ev.error("grid", f"[evaluate] grid must be {min(robot.n, 2)} rows [min, max] with "
                        "min < max (ranges of the first joints)")
     points = ev.integer("grid_points", 5, minimum=2, maximum=25)
-    return CartesianInertiaInputs(spec, robot, frozen(q), frozen(forces), task, skeleton,
-                                  None if grid is None else frozen(grid), points,
-                                  _references(spec, robot, m))
+    references = _references(spec, robot, m)
+    _numbers_available(spec, references, robot, task, symbolic_only)
+    return CartesianInertiaInputs(spec, robot, None if q is None else frozen(q),
+                                  frozen(forces), task, skeleton,
+                                  None if grid is None else frozen(grid), points, references)
+
+
+def _numbers_available(spec: Spec, references: tuple[StatedAnswer, ...], robot: Robot,
+                       task: Task, symbolic_only: bool) -> None:
+    """Refuse a stated number that armkit could not compute, at the line that states it."""
+    numeric = [r for r in references if r.kind in ("numeric", "boolean", "number")]
+    if not numeric:
+        return
+    if symbolic_only:
+        raise spec.error(("reference", numeric[0].name), f"'{numeric[0].name}' is a value at "
+                         "a configuration: give it in [evaluate] q = [...] (or leave the "
+                         "stated number out for a symbolic problem)")
+    if not has_numbers(robot, task):
+        names = sorted(s.name for s in unvalued_parameters(robot, task))
+        raise spec.error(("reference", numeric[0].name), missing_values_message(
+            f"'{numeric[0].name}'", names) if names else f"'{numeric[0].name}' needs numeric "
+            "values of every parameter (give them in [params])")
 
 
 def _task(ev: Table, robot: Robot) -> Task:
@@ -184,6 +205,13 @@ def _skeleton(spec: Spec, ev: Table, robot: Robot, task: Task) -> IM | None:
     if unvalued and has_numbers(robot, task):
         raise ev.error("skeleton", missing_values_message("skeleton", unvalued))
     return IM(skeleton)
+
+
+def unvalued_parameters(robot: Robot, task: Task) -> set[sp.Symbol]:
+    """Return the parameters of ``M(q)`` and ``p(q)`` that have no numeric value."""
+    p = task_coordinates(robot, task)
+    found = set(p.free_symbols) | set(inertia_sum(robot).free_symbols)
+    return found - set(robot.q) - set(robot.dq) - set(robot.params)
 
 
 def has_numbers(robot: Robot, task: Task) -> bool:

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import sympy as sp
-
 from armkit.kinds.cartesian_inertia.analysis import (
     Derivation,
     NoNumbers,
@@ -19,6 +17,7 @@ from armkit.kinds.cartesian_inertia.analysis import (
     vector_text,
 )
 from armkit.kinds.cartesian_inertia.references import fmt
+from armkit.symbolic.latex import equation
 
 UNDEFINED = "does not exist: J is singular at q*"
 NOT_SQUARE = "not defined (J is not square)"
@@ -28,9 +27,11 @@ def symbolic_results(derivation: Derivation) -> dict[str, Any]:
     """Return ``M``, ``p``, ``J``, ``detJ``, the singular set, ``Mp``, energies, isotropy."""
     ci, singular, isotropy = derivation.ci, derivation.singular, derivation.isotropy
     results: dict[str, Any] = {"M": ci.M, "p": ci.p, "J": ci.J, "detJ": ci.detJ}
-    results["detJ_meaning"] = "det(J)" if ci.square else "det(J J^T) (J is not square)"
-    results["singularities"] = [s.condition for s in singular]
-    results["singular_configurations"] = [t for s in singular for t in s.solutions]
+    results["detJ_meaning"] = (r"the determinant $\det J$" if ci.square else
+                               r"$\det(J J^T)$ ($J$ is not square)")
+    results["singularities"] = [s.condition_tex for s in singular]
+    results["singular_configurations"] = [t for s in singular
+                                          for t in (s.solutions_tex or s.solutions)]
     results["Jinv"] = ci.Jinv if ci.Jinv is not None else NOT_SQUARE
     results["Mp"] = ci.Mp if ci.Mp is not None else "(J M^-1 J^T)^-1 (too large to print)"
     if ci.Mp is not None:
@@ -38,11 +39,13 @@ def symbolic_results(derivation: Derivation) -> dict[str, Any]:
     results["Mp_inverse"] = (ci.mobility if ci.mobility is not None else
                              "J M^-1 J^T (too large to print)")
     results.update({f"T{i}": T for i, T in enumerate(derivation.energies, start=1)})
-    results["isotropy_conditions"] = [f"{sp.sstr(e)} = 0" for e in isotropy.equations]
-    results["isotropic_configurations"] = list(isotropy.solutions)
-    results["isotropic_configurations_value"] = list(isotropy.solution_values)
-    results["isotropy_at_q"] = [f"{sp.sstr(e)} = 0" for e in isotropy.at_point]
-    results["isotropy_at_q_parameters"] = list(isotropy.at_point_parameters)
+    results["isotropy_conditions"] = [equation(e) for e in isotropy.equations]
+    results["isotropic_configurations"] = list(isotropy.solutions_tex or isotropy.solutions)
+    results["isotropic_configurations_value"] = list(isotropy.solution_values_tex
+                                                     or isotropy.solution_values)
+    results["isotropy_at_q"] = [equation(e) for e in isotropy.at_point]
+    results["isotropy_at_q_parameters"] = list(isotropy.at_point_parameters_tex
+                                               or isotropy.at_point_parameters)
     return results
 
 
@@ -77,14 +80,15 @@ def symbolic_findings(derivation: Derivation) -> tuple[str, ...]:
     """Name the singular configurations and where ``M_p`` is isotropic."""
     found = []
     for s in derivation.singular:
-        named = "; ".join(s.solutions) if s.solutions else (s.note or "not solved")
-        found.append(f"J is singular where {s.condition} ({named}).")
+        named = ("; ".join(s.solutions_tex or s.solutions) if s.solutions
+                 else (s.note or "not solved"))
+        found.append(f"$J$ is singular where {s.condition_tex} ({named}).")
     isotropy = derivation.isotropy
     where = isotropy_where(isotropy)
     if isotropy.note:
-        found.append(f"Where M_p is isotropic: {where}.")
+        found.append(f"Where $M_p$ is isotropic: {where}.")
     else:
-        found.append(f"M_p is isotropic {'where ' if isotropy.solutions else ''}{where}.")
+        found.append(f"$M_p$ is isotropic {'where ' if isotropy.solutions else ''}{where}.")
     return tuple(found)
 
 
@@ -95,19 +99,21 @@ def numeric_findings(numbers: Numbers | NoNumbers, q_text: str) -> tuple[str, ..
     value, ellipse = numbers.value, numbers.ellipse
     found = []
     if value.singular:
-        found.append(f"q* = {q_text} is a singular configuration (smallest singular value of "
-                     f"J {value.singular_values[-1]:.3g}): M_p(q*) does not exist (no finite "
-                     "inertia along the lost direction); the mobility J M^-1 J^T = "
+        found.append(f"$q^*$ = {q_text} is a singular configuration (smallest singular value "
+                     f"of $J$ {value.singular_values[-1]:.3g}): $M_p(q^*)$ does not exist (no "
+                     "finite inertia along the lost direction); the mobility $J M^{-1} J^T$ = "
                      f"{fmt(value.mobility)} still maps forces to accelerations.")
     else:
         if numbers.route_difference is not None:
-            found.append(f"M_p(q*) = {fmt(value.Mp)} by (J M^-1 J^T)^-1; the symbolic M_p(q) "
+            found.append(f"$M_p(q^*)$ = {fmt(value.Mp)} by $(J M^{{-1}} J^T)^{{-1}}$; the "
+                         "symbolic $M_p(q)$ "
                          f"at q* differs from it by {numbers.route_difference:.2g}.")
-        found.append(f"M_p(q*) is {'' if numbers.isotropic else 'not '}isotropic: eigenvalues "
-                     f"{fmt(ellipse.eigenvalues)} kg along axes {fmt(ellipse.axes.T)}.")
+        found.append(f"$M_p(q^*)$ is {'' if numbers.isotropic else 'not '}isotropic: "
+                     f"eigenvalues {fmt(ellipse.eigenvalues)} kg along the axes (columns) "
+                     f"{fmt(ellipse.axes)}.")
     for r in numbers.responses:
-        found.append(f"F = {vector_text(r.force)} gives p'' = M_p^-1 F = "
-                     f"{vector_text(r.acceleration)} m/s^2: "
-                     + ("parallel to F." if r.parallel else
-                        f"not parallel ({r.angle_deg:.3g} deg apart)."))
+        found.append(f"$F$ = {vector_text(r.force)} N gives $\\ddot p = M_p^{{-1}} F$ = "
+                     f"{vector_text(r.acceleration)} m/s²: "
+                     + ("parallel to $F$." if r.parallel else
+                        f"not parallel ({r.angle_deg:.3g}° apart)."))
     return tuple(found)

@@ -22,6 +22,7 @@ from armkit.kinds.cartesian_inertia.inputs import ELEMENT, StatedAnswer
 from armkit.kinds.compare import compare_numeric as numbers_within
 from armkit.results import Reference
 from armkit.symbolic.budgets import CARTESIAN_REFERENCE_SIMPLIFY, CARTESIAN_TIDY
+from armkit.symbolic.latex import equation, latex, number_tex, numbers_tex
 from armkit.symbolic.tidy import tidy
 from armkit.symbolic.trig import pythagoras
 
@@ -30,15 +31,13 @@ RTOL, ATOL = 2e-3, 5e-4
 
 
 def fmt(value: Any) -> str:
-    """Short text for numbers and arrays (4 significant digits)."""
+    """Numbers and arrays as inline math (4 significant digits; a vector as a row)."""
     if value is None:
         return "undefined"
     array = np.asarray(value, dtype=float)
-    if array.ndim == 0:
-        return f"{float(array):.4g}"
-    if array.ndim == 1:
-        return "(" + ", ".join(f"{v:.4g}" for v in array) + ")"
-    return "[" + "; ".join(", ".join(f"{v:.4g}" for v in row) for row in array) + "]"
+    if array.ndim == 1 and array.size > 1:
+        return "$\\left(" + ", ".join(number_tex(v) for v in array) + "\\right)$"
+    return f"${numbers_tex(array)}$"
 
 
 def _evaluate(expr, subs) -> np.ndarray:
@@ -94,8 +93,9 @@ def _term_breakdown(expr: sp.Expr, subs) -> str:
     if len(terms) > 8:
         return ""
     values = [float(sp.N(t.subs(dict(subs)))) for t in terms]
-    return (" = ".join([" + ".join(sp.sstr(t) for t in terms),
-                        " + ".join(f"{v:.4g}" for v in values), f"{sum(values):.4g}"]))
+    return "$" + " = ".join([" + ".join(latex(t) for t in terms),
+                             " + ".join(number_tex(v) for v in values),
+                             number_tex(sum(values))]) + "$"
 
 
 def _missing_term(expr: sp.Expr, stated: float, subs) -> str:
@@ -105,7 +105,7 @@ def _missing_term(expr: sp.Expr, stated: float, subs) -> str:
         return ""
     values = [float(sp.N(t.subs(dict(subs)))) for t in terms]
     total = sum(values)
-    found = [f"the term {sp.sstr(t)} (= {v:.4g})" for t, v in zip(terms, values, strict=True)
+    found = [f"the term ${latex(t)} = {number_tex(v)}$" for t, v in zip(terms, values, strict=True)
              if v != 0 and abs(total - v - stated) <= ATOL * max(1.0, abs(stated))]
     return found[0] if len(found) == 1 else ""
 
@@ -136,8 +136,9 @@ def compare_symbolic(name: str, stated, c: Computed) -> Reference:
     if isinstance(stated, sp.MatrixBase):
         cols = stated.cols
         where = f" entry ({k // cols + 1},{k % cols + 1})"
-    detail = (f"{name}{where} differs: computed {sp.sstr(a)}, stated {sp.sstr(b)}"
-              + (f"; computed - stated = {sp.sstr(difference)}" if difference is not None else ""))
+    detail = f"{name}{where} differs from the one derived from first principles"
+    if difference is not None:
+        detail += (rf": $\text{{computed}} - \text{{stated}} = {latex(difference)}$")
     if not (a - b).free_symbols - set(c.subs):
         detail += (f" (at the evaluation point: computed {fmt(_evaluate(a, c.subs))}, "
                    f"stated {fmt(_evaluate(b, c.subs))})")
@@ -224,16 +225,20 @@ def _chain_reason(stated: np.ndarray, stated_all: Mapping[str, Any]) -> str:
         return ""
     chained = Js.T @ Ms @ Js
     if _numbers_agree(stated, chained):
-        return (f"; J^-T M J^-1 with the stated M(q*) and J^-1(q*) gives "
-                f"{fmt(chained)}, so the stated value inherits the stated M(q*)")
+        return (f"; $J^{{-T}} M J^{{-1}}$ with the stated $M(q^*)$ and $J^{{-1}}(q^*)$ gives "
+                f"{fmt(chained)}, so the stated value inherits the stated $M(q^*)$")
     return ""
 
 
 def _elements_reason(c: Computed, stated_all: Mapping[str, Any]) -> str:
     """Say what the stated element formulas ``Mp11``, ... give at q*."""
-    own = [f"{k} -> {fmt(_at_point(v, c.subs))}" for k, v in stated_all.items()
+    own = [f"$M_{{p,{k[2:]}}}$ → {fmt(_at_point(v, c.subs))}" for k, v in stated_all.items()
            if ELEMENT.match(k)]
     return "; the stated element formulas give " + ", ".join(own) + " here" if own else ""
+
+
+def _yes(value: Any) -> str:
+    return "yes" if value else "no"
 
 
 def compare_boolean(name: str, stated: bool, c: Computed) -> Reference:
@@ -249,18 +254,19 @@ def compare_boolean(name: str, stated: bool, c: Computed) -> Reference:
         return Reference(name, False, "undefined at the evaluation point (singular)", stated,
                          None)
     eig = c.eigenvalues
-    what = ("M_p(q*) is a multiple of I" if name == "isotropic" else
+    what = ("$M_p(q^*)$ is a multiple of $I$" if name == "isotropic" else
             "the tip acceleration has the direction of every force")
     if bool(stated) == bool(computed):
-        return Reference(name, True, f"stated and computed: {what} is {computed} "
-                         f"(eigenvalues of M_p: {fmt(eig)})", stated, computed)
-    detail = f"stated {stated}, computed {computed}: the eigenvalues of M_p(q*) are {fmt(eig)}"
+        return Reference(name, True, f"stated and computed: {what} is {_yes(computed)} "
+                         f"(eigenvalues of $M_p$: {fmt(eig)} kg)", stated, computed)
+    detail = (f"stated {_yes(stated)}, computed {_yes(computed)}: the eigenvalues of "
+              f"$M_p(q^*)$ are {fmt(eig)} kg")
     if name == "parallel" and c.counterexample:
         detail += f"; {c.counterexample}"
     if c.isotropy_where:
-        detail += f"; M_p is isotropic where {c.isotropy_where}"
+        detail += f"; $M_p$ is isotropic where {c.isotropy_where}"
     if c.isotropy_at_point:
-        detail += f"; at q* it would need {c.isotropy_at_point}"
+        detail += f"; at $q^*$ it would need {c.isotropy_at_point}"
     return Reference(name, False, detail + ".", stated, computed)
 
 
@@ -274,12 +280,12 @@ def compare_gain(name: str, stated: float, c: Computed) -> Reference:
     expected = stated * np.eye(G.shape[0])
     mu = np.linalg.eigvalsh(G)
     if _numbers_agree(expected, G):
-        return Reference(name, True, f"M_p^-1(q*) = {fmt(G)} = {stated:g} I, so p'' = "
-                         f"{stated:g} F for every F", stated, G)
-    return Reference(name, False, f"p'' = {stated:g} F for every F needs M_p^-1(q*) = "
-                     f"{stated:g} I, but M_p^-1(q*) = J M^-1 J^T = {fmt(G)} (eigenvalues "
-                     f"{fmt(mu)}): the gain is between {mu.min():.4g} and {mu.max():.4g} "
-                     "depending on the direction of F.", stated, G)
+        return Reference(name, True, f"$M_p^{{-1}}(q^*)$ = {fmt(G)} = ${stated:g} I$, so "
+                         f"$\\ddot p = {stated:g} F$ for every $F$", stated, G)
+    return Reference(name, False, f"$\\ddot p = {stated:g} F$ for every $F$ needs "
+                     f"$M_p^{{-1}}(q^*) = {stated:g} I$, but $M_p^{{-1}}(q^*) = J M^{{-1}} J^T$ = "
+                     f"{fmt(G)} (eigenvalues {fmt(mu)}): the gain is between {mu.min():.4g} "
+                     f"and {mu.max():.4g} depending on the direction of $F$.", stated, G)
 
 
 def compare_singular(name: str, stated: list[sp.Expr], c: Computed) -> Reference:
@@ -290,14 +296,15 @@ def compare_singular(name: str, stated: list[sp.Expr], c: Computed) -> Reference
         r = sp.simplify(a / b)
         return not (r.free_symbols & set(c.q))
 
-    missing = [sp.sstr(f) for f in factors if not any(same(f, s) for s in stated)]
-    extra = [sp.sstr(s) for s in stated if not any(same(f, s) for f in factors)]
+    missing = [equation(f) for f in factors if not any(same(f, s) for s in stated)]
+    extra = [equation(s) for s in stated if not any(same(f, s) for f in factors)]
     if not missing and not extra:
         return Reference(name, True, "the stated singular set is the computed one: "
-                         + ", ".join(f"{sp.sstr(f)} = 0" for f in factors), stated, factors)
-    return Reference(name, False, f"computed singular conditions {[sp.sstr(f) for f in factors]}"
-                     f"; not stated: {missing}; stated but not singular: {extra}.",
-                     stated, factors)
+                         + ", ".join(equation(f) for f in factors), stated, factors)
+    return Reference(name, False, "computed singular conditions "
+                     + (", ".join(equation(f) for f in factors) or "none")
+                     + f"; not stated: {', '.join(missing) or 'none'}; stated but not "
+                     f"singular: {', '.join(extra) or 'none'}.", stated, factors)
 
 
 def compare_one(answer: StatedAnswer, c: Computed, stated_all: Mapping[str, Any]) -> Reference:

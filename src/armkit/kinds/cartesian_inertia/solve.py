@@ -57,7 +57,7 @@ def solve(inputs: CartesianInertiaInputs, context: SolveContext) -> ProblemResul
     progress.close()
     results = {**symbolic_results(derivation), **numeric_results(derivation, numbers)}
     references = compare_all(inputs.references, computed_answers(inputs, derivation, numbers))
-    q_text = vector_text(inputs.q)
+    q_text = vector_text(inputs.q) if inputs.q is not None else "(not given)"
     findings = (*symbolic_findings(derivation), *numeric_findings(numbers, q_text),
                 *reference_findings(references))
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
@@ -80,11 +80,12 @@ def steps(derivation: Derivation, numbers: Numbers | NoNumbers, q_text: str
 def summary(numbers: Numbers | NoNumbers, references: tuple[Reference, ...]) -> str:
     """``"Mp(q*) = [...], isotropic: False; references: 9 agree, 6 disagree"``."""
     if isinstance(numbers, NoNumbers):
-        text = "symbolic only (no numeric parameter values)"
+        text = "symbolic only (no numbers at a configuration)"
     elif numbers.value.Mp is None:
-        text = "q* is singular: Mp(q*) does not exist"
+        text = "$q^*$ is singular: $M_p(q^*)$ does not exist"
     else:
-        text = f"Mp(q*) = {fmt(numbers.value.Mp)}, isotropic: {bool(numbers.isotropic)}"
+        text = (f"$M_p(q^*)$ = {fmt(numbers.value.Mp)}, isotropic: "
+                f"{'yes' if numbers.isotropic else 'no'}")
     if references:
         agree = sum(r.agrees for r in references)
         text += f"; references: {agree} agree, {len(references) - agree} disagree"

@@ -101,7 +101,8 @@ def symbolic_steps(ci: CartesianInertia, energies: Sequence[sp.Expr]) -> list[St
                                                        ci.J))))
     if ci.square:
         steps.append(Step("Singularities and inverse Jacobian",
-                          r"$J$ is square; out of the singularities $\det J = 0$:",
+                          r"$J$ is square; away from the singularities ($\det J \ne 0$) it has "
+                          "the inverse:",
                           (rf"\det J(q) = {latex(ci.detJ)}",
                            rf"J^{{-1}}(q) = {latex(sp.Matrix(ci.Jinv))}")))
         N = sp.Matrix(ci.numerator)
@@ -135,7 +136,7 @@ def numeric_step(ci: CartesianInertia, value: CartesianInertiaValue, q_text: str
            rf"\det(J J^T)(q^*) = {number_latex(value.detJ)}"]
     if value.singular:
         eqs.append(rf"J M^{{-1}} J^T(q^*) = {number_latex(value.mobility)} \ (\text{{singular}})")
-        text = (f"At q* = {q_text} the Jacobian is singular: M_p does not exist there "
+        text = (f"At $q^*$ = {q_text} the Jacobian is singular: $M_p$ does not exist there "
                 "(it is unbounded along the lost direction); the mobility still is.")
     else:
         if value.Jinv is not None:
@@ -145,14 +146,14 @@ def numeric_step(ci: CartesianInertia, value: CartesianInertiaValue, q_text: str
                        rf"{number_latex(value.Mp)}")
         else:
             eqs.append(rf"M_p(q^*) = (J M^{{-1}} J^T)^{{-1}} = {number_latex(value.Mp)}")
-        text = f"With the numerical parameters at q* = {q_text}:"
+        text = f"With the numerical parameters at $q^*$ = {q_text}:"
     return Step("Numbers at the evaluation point", text, tuple(eqs))
 
 
 def isotropy_step(isotropy: IsotropyConditions, where: str) -> Step:
     """Return the isotropy equations and where they hold (``where``, in words)."""
     return Step("Isotropy conditions",
-                "M_p is a multiple of I when these vanish (off-diagonal entries and "
+                "$M_p$ is a multiple of $I$ when these vanish (off-diagonal entries and "
                 "differences of diagonal entries of its division-free form): "
                 f"solutions {where}.",
                 tuple(f"{latex(e)} = 0" for e in isotropy.equations))
@@ -161,6 +162,7 @@ def isotropy_step(isotropy: IsotropyConditions, where: str) -> Step:
 def force_step(responses: Sequence[ForceResponse]) -> Step:
     """Return the tip acceleration of each force at rest and without gravity."""
     return Step("Tip acceleration under forces",
-                "At rest and without gravity, M_p p'' = F, i.e. p'' = J M^-1 J^T F:",
+                r"At rest and without gravity, $M_p \ddot p = F$, i.e. "
+                r"$\ddot p = J M^{-1} J^T F$:",
                 tuple(rf"F = {number_latex(r.force)} \Rightarrow \ddot p = "
                       rf"{number_latex(r.acceleration)}" for r in responses))

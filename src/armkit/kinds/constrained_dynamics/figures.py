@@ -89,14 +89,14 @@ def plot_hybrid(result: HybridResult, path: Path) -> Path:
         line, = ax.plot(traj.t, traj.v[:, i], label=f"$v_{i + 1}$")
         ax.plot(traj.t, result.v_desired[:, i], "--", color=line.get_color(),
                 label=f"$v_{{d,{i + 1}}}$")
-    ax.set(xlabel="t [s]", ylabel="v", title="pseudo-velocity tracking")
+    ax.set(xlabel="t [s]", ylabel="v [m/s]", title="pseudo-velocity tracking")
     ax.legend(fontsize=7)
     ax = axes[1]
     for i in range(traj.lam.shape[1]):
         line, = ax.plot(traj.t, traj.lam[:, i], label=rf"$\lambda_{i + 1}$")
         ax.plot(traj.t, result.lam_desired[:, i], "--", color=line.get_color(),
                 label=rf"$\lambda_{{d,{i + 1}}}$")
-    ax.set(xlabel="t [s]", ylabel=r"$\lambda$", title="constraint force regulation")
+    ax.set(xlabel="t [s]", ylabel=r"$\lambda$ [N]", title="constraint force regulation")
     ax.legend(fontsize=7)
     ax = axes[2]
     for i in range(traj.u.shape[1]):

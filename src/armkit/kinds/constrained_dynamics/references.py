@@ -34,6 +34,7 @@ from armkit.kinds.constrained_dynamics.stated import (
 from armkit.model.robot import Robot
 from armkit.model.symbols import generic_inertia
 from armkit.results import Reference
+from armkit.symbolic.latex import equation, latex, number_tex, numbers_tex
 from armkit.symbolic.types import IM
 
 DEPENDS_ON_D = ("det_AD", "inverse", "E", "F", "MF", "reduced_inertia",
@@ -87,28 +88,29 @@ def _reach_detail(reaches: tuple[Reachability, ...], regioned: bool) -> tuple[bo
     hits = [r for r in reaches if (r.in_region if regioned else r.at_params)]
     if not hits:
         where = "in the parameter region" if regioned else "at the given parameter values"
-        return False, f"none of them lies on h(q) = 0 {where}"
+        return False, f"none of them lies on $h(q) = 0$ {where}"
     texts = []
     for r in hits:
-        cond = (" where h(q) = 0 requires " + ", ".join(f"{sp.sstr(c)} = 0"
-                                                      for c in r.conditions)
+        cond = (" where $h(q) = 0$ requires " + ", ".join(equation(c) for c in r.conditions)
                 if r.conditions else "")
-        ex = (", e.g. " + ", ".join(f"{k} = {v:.3g}" for k, v in r.region_witness.items())
+        ex = (", e.g. " + ", ".join(f"${latex(sp.Symbol(str(k)))} = {number_tex(v, 3)}$"
+                                    for k, v in r.region_witness.items())
               if regioned and r.region_witness else "")
         if regioned and r.region_condition:
-            ex = f", possible in the region when {' and '.join(r.region_condition)}" + ex
+            shown = r.region_condition_tex or r.region_condition
+            ex = f", possible in the region when {' and '.join(shown)}" + ex
         elif regioned and r.region_share is not None and not r.conditions:
             ex = f" for {100 * r.region_share:.0f}% of sampled parameters in the region" + ex
-        at = (f" (at the spec's values: q = {[round(x, 4) for x in r.witness_q]})"
-              if r.witness_q else "")
-        texts.append(f"{r.family.text()}{cond}{ex}{at}")
+        row = np.asarray(r.witness_q if r.witness_q else (), float).reshape(1, -1)
+        at = f" (at the spec's values: $q = {numbers_tex(row)}$)" if r.witness_q else ""
+        texts.append(f"{r.family.tex()}{cond}{ex}{at}")
     if all(r.conditions for r in hits):
         tail = (". The claim holds for the other parameter values, but not in all of the "
                 "stated region")
     else:
-        tail = (". So the model holds on the arcs of h(q) = 0 between these configurations "
-                "(for instance while the robot keeps one posture), not on all of h(q) = 0")
-    return True, "on h(q) = 0: " + "; ".join(texts) + tail
+        tail = (". So the model holds on the arcs of $h(q) = 0$ between these configurations "
+                "(for instance while the robot keeps one posture), not on all of $h(q) = 0$")
+    return True, "on $h(q) = 0$: " + "; ".join(texts) + tail
 
 
 def _computed(key: str, study: Study, blocks: Blocks) -> Any:
@@ -145,14 +147,14 @@ def _reachable(claim: StatedReachable, study: Study, regioned: bool) -> Referenc
     rank = key == "rank_drop_reachable"
     reaches = study.rank_reach if rank else study.det_reach
     families = study.rank_families if rank else study.det_families
-    what = ("A loses rank on the constraint manifold" if rank
-            else "det [A; D] vanishes on the constraint manifold")
+    what = ("$A$ loses rank on the constraint manifold" if rank
+            else r"$\det \begin{pmatrix}A \\ D\end{pmatrix}$ vanishes on the constraint manifold")
     if families is None:
         return Reference(key, False, f"{what}: not decided symbolically")
     found, detail = _reach_detail(reaches, regioned)
     if not found and not rank and study.det_unsolved:
         return Reference(key, False, f"{what}: not decided — "
-                         + ", ".join(f"{sp.sstr(f)} = 0" for f in study.det_unsolved)
+                         + ", ".join(equation(f) for f in study.det_unsolved)
                          + " was not solved symbolically")
     return compare_claim(key, claim.value, found, what=what, why=detail)
 
@@ -165,13 +167,13 @@ def _rank_drop(claim: StatedRankDrop, study: Study) -> Reference:
                          "symbolically", stated, None)
     computed = {_family_key(dict(f.values)) for f in study.rank_families}
     if stated == computed:
-        return Reference(key, True, f"A loses rank exactly at the {len(computed)} stated "
+        return Reference(key, True, f"$A$ loses rank exactly at the {len(computed)} stated "
                          "configuration families (mod 2π)", stated, computed)
-    missing = [Family(dict(k)).text() for k in computed - stated]
-    extra = [Family(dict(k)).text() for k in stated - computed]
+    missing = [Family(dict(k)).tex() for k in computed - stated]
+    extra = [Family(dict(k)).tex() for k in stated - computed]
     return Reference(key, False, "rank-drop configurations differ: "
-                     + (f"armkit also finds {missing}; " if missing else "")
-                     + (f"stated but not a rank drop: {extra}" if extra else ""),
+                     + (f"armkit also finds {'; '.join(missing)}; " if missing else "")
+                     + (f"stated but not a rank drop: {'; '.join(extra)}" if extra else ""),
                      stated, computed)
 
 

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
-import sympy as sp
 
 from armkit.analysis.constrained.constraints import Constraints, holonomic_constraints
 from armkit.analysis.constrained.numeric import ConstrainedModel, NumericConstraints
@@ -30,6 +29,7 @@ from armkit.kinds.constrained_dynamics.steps import det_summary
 from armkit.kinds.constrained_dynamics.steps import steps as derivation_steps
 from armkit.model.dynamics import derive_dynamics
 from armkit.results import ProblemResult, Reference
+from armkit.symbolic.latex import latex
 
 NAME = "constrained-dynamics"
 ON_MANIFOLD = 1e-9
@@ -166,7 +166,8 @@ def reference_findings(references: tuple[Reference, ...]) -> list[str]:
 def summary(cons: Constraints, st: Study, references: tuple[Reference, ...]) -> str:
     """Return the one-line summary of the problem."""
     agree = sum(x.agrees for x in references)
-    return (f"M = {cons.m} constraints, det [A; D] = {sp.sstr(st.completion.det)}"
+    return (f"{cons.m} constraints, $\\det \\begin{{pmatrix}}A \\\\ D\\end{{pmatrix}} = "
+            f"{latex(st.completion.det)}$"
             + (f", references {agree}/{len(references)} agree" if references else ""))
 
 

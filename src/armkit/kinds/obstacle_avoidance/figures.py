@@ -99,6 +99,8 @@ def _workspace(ax: Axes, scenario: Scenario, annulus: bool = True) -> None:
     ax.set_ylim(-0.6 * reach, reach)
     ax.set_aspect("equal")
     ax.tick_params(labelsize=7)
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("y [m]", fontsize=8)
 
 
 def _arm(ax: Axes, points: np.ndarray, alpha: float = 1.0, color: str = "tab:blue") -> None:
@@ -163,7 +165,7 @@ def joint_velocities(path: Path, trajectories: Mapping[str, Trajectory],
     for ax, name in zip(axes[:, 0], names, strict=True):
         tr = trajectories[name]
         for i in range(tr.dq.shape[1]):
-            ax.step(tr.t, tr.dq[:, i], where="post", lw=0.9, label=f"dq{i + 1}")
+            ax.step(tr.t, tr.dq[:, i], where="post", lw=0.9, label=f"$\\dot q_{i + 1}$")
         on = tr.mode.astype(float)
         ax.fill_between(tr.t, -max(dq_max), max(dq_max), where=on > 0, color="orange",
                         alpha=0.15, step="post", label="avoidance mode")
@@ -202,14 +204,18 @@ def outcome_map(path: Path, scenario: Scenario, centers: np.ndarray,
 
 def animation(path: Path, scenario: Scenario, trajectory: Trajectory, title: str,
               frames: int = 40) -> None:
-    """Write an animated GIF of one episode (small: ``frames`` frames, low resolution)."""
-    fig, ax = plt.subplots(figsize=(3.6, 2.9), dpi=60)
+    """Write an animated GIF of one episode (``frames`` frames, 512 × 416 px)."""
+    fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=80)
     _workspace(ax, scenario, annulus=False)
     ax.add_patch(_obstacle_patch(trajectory))
     (arm,) = ax.plot([], [], "-o", color="tab:blue", lw=2, ms=3)
     (trace,) = ax.plot([], [], "-", color="tab:green", lw=1)
     (seen,) = ax.plot([], [], ".", color="tab:red", ms=2)
-    label = ax.set_title(title, fontsize=8)
+    label = ax.set_title(title, fontsize=11)
+    ax.tick_params(labelsize=9)
+    ax.set_xlabel("x [m]", fontsize=10)
+    ax.set_ylabel("y [m]", fontsize=10)
+    fig.tight_layout()
     index = np.linspace(0, len(trajectory.t) - 1, frames).astype(int)
     cumulative = np.cumsum([len(s) for s in trajectory.sensed])
     points = (np.concatenate([s for s in trajectory.sensed if len(s)])

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from armkit.results import Step
 from armkit.sim.avoidance.scenario import Scenario
+from armkit.symbolic.latex import numbers_tex
 
 
 def derivation_steps(scenario: Scenario, table: list[list[str]], episodes: int,
@@ -34,11 +37,16 @@ def _task_step(scenario: Scenario) -> Step:
     A, B = scenario.task.A, scenario.task.B
     return Step(
         "Task and start configuration",
-        f"Path A = {list(A)} -> B = {list(B)} at v = {scenario.task.speed:g} m/s "
-        f"({scenario.task.duration:g} s). Fig. 1 is missing; this path is reachable, "
-        "crosses the annulus where the obstacle may sit, and starts from the inverse "
-        f"kinematics at A with elbow {scenario.elbow}: q0 = "
-        f"{[round(v, 4) for v in scenario.q0]} rad.")
+        f"Path from $A = {numbers_tex(np.asarray(A, float).reshape(1, -1))}$ m to "
+        f"$B = {numbers_tex(np.asarray(B, float).reshape(1, -1))}$ m at "
+        f"$v = {scenario.task.speed:g}$ m/s ({scenario.task.duration:g} s). The exam's "
+        "Fig. 1 (the path and the arm) is not part of the text, so its geometry was "
+        "reconstructed from the statement: a straight path that is reachable everywhere "
+        "(away from the stretched-arm singularity) and crosses the annulus where the "
+        "obstacle may sit, so that obstacles can lie on it, beyond it or between it and "
+        "the base. The start configuration is the inverse kinematics at $A$ with elbow "
+        f"{scenario.elbow}: $q_0 = {numbers_tex(np.asarray(scenario.q0).reshape(1, -1))}$ "
+        "rad.")
 
 
 def _clearance_step() -> Step:

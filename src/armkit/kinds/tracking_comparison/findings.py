@@ -10,6 +10,7 @@ from typing import Mapping, Sequence
 import sympy as sp
 
 from armkit.kinds.tracking_comparison.analysis import GeneralDifference, Instant
+from armkit.symbolic.latex import equation, latex, number_tex
 
 
 def identity_finding(general: GeneralDifference) -> str:
@@ -39,16 +40,19 @@ def larger_findings(instant: Instant, larger: Sequence[str],
     num = instant.numeric
     out = []
     for i, (cond, who) in enumerate(zip(instant.conditions, larger, strict=True), start=1):
-        text = (f"Joint {i}: |u_FBL,{i}| > |u_GLB,{i}| exactly when "
-                f"Δu_{i}·(u_FBL,{i} + u_GLB,{i}) > 0, i.e. {sp.sstr(cond)} > 0")
+        u_f, u_g, du = (rf"u_{{\mathrm{{FBL}},{i}}}", rf"u_{{\mathrm{{GLB}},{i}}}",
+                        rf"\Delta u_{{{i}}}")
+        text = (f"Joint {i}: $|{u_f}| > |{u_g}|$ exactly when "
+                f"${du} \\, ({u_f} + {u_g}) > 0$, i.e. {equation(cond, 0, '>')}")
         if num is not None:
             value = float(cond.subs(values))
-            signs = [f"{sp.sstr(f)} = {float(f.subs(values)):.4g}"
+            signs = [f"${latex(f)} = {number_tex(float(f.subs(values)))}$"
                      for f in sp.Mul.make_args(cond) if f.free_symbols]
-            text += (f"; with the given parameters it is {value:.4g} (factors: "
+            text += (f"; with the given parameters it is ${number_tex(value)}$ (factors: "
                      f"{'; '.join(signs)}), so {who} uses the larger "
-                     f"torque (u_FBL,{i} = {num.u_fbl[i - 1]:.4g}, u_GLB,{i} = "
-                     f"{num.u_glb[i - 1]:.4g}, Δu_{i} = {num.delta[i - 1]:.4g} N m).")
+                     f"torque (${u_f} = {number_tex(num.u_fbl[i - 1])}$ N m, "
+                     f"${u_g} = {number_tex(num.u_glb[i - 1])}$ N m, "
+                     f"${du} = {number_tex(num.delta[i - 1])}$ N m).")
         else:
             text += "; it depends on parameters that have no numeric value."
         out.append(text)

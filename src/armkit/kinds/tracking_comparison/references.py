@@ -27,6 +27,7 @@ from armkit.kinds.tracking_comparison.inputs import (
     matrix_symbols,
 )
 from armkit.model import Robot
+from armkit.report.labels import label as key_label
 from armkit.results import Reference
 from armkit.symbolic.latex import latex
 from armkit.symbolic.types import IM
@@ -54,7 +55,7 @@ class Computed:
 
 
 def _fmt(values: Any) -> str:
-    return "(" + ", ".join(f"{v:.4g}" for v in values) + ")"
+    return "$(" + ", ".join(f"{v:.4g}" for v in values) + ")$"
 
 
 def compare_references(stated: Sequence[Stated], computed: Computed) -> list[Reference]:
@@ -97,7 +98,8 @@ def _compare_formula(answer: StatedFormula, computed: Computed) -> Reference:
         (lambda m: display_form(m.applyfunc(sp.expand))) if small_enough(direct)
         else (lambda m: m))
     return compare_expression(answer.key, form(explicit), form(direct),
-                              what="Δu = u_FBL − u_GLB (general form)")
+                              what=r"$\Delta u = u_{\mathrm{FBL}} - u_{\mathrm{GLB}}$ "
+                                   "(general form)")
 
 
 def _compare_value(answer: StatedValue, computed: Computed) -> Reference:
@@ -107,7 +109,7 @@ def _compare_value(answer: StatedValue, computed: Computed) -> Reference:
               "M": inst.M, "g": inst.g, "delta_u_value": inst.delta, "c_value": inst.c,
               "M_ddqd": sp.Matrix(inst.M) * inst.ddqd, "Kp_e": sp.Matrix(inst.Kp) * inst.e}
     return compare_expression(answer.key, answer.value, values[answer.key],
-                              what=f"{answer.key} at t*")
+                              what=f"{key_label(answer.key)} at $t^*$")
 
 
 def _compare_c(answer: StatedValue, computed: Computed) -> Reference:
@@ -133,7 +135,8 @@ def _compare_positive(answer: StatedClaim, computed: Computed) -> Reference:
     glb = answer.key == "u_glb_positive"
     vector = None if num is None else (num.u_glb if glb else num.delta)
     result: bool | str = bool((vector > 0).all()) if vector is not None else "undetermined"
-    label = "u_GLB(t*) > 0 componentwise" if glb else "Δu(t*) > 0 componentwise"
+    label = (r"$u_{\mathrm{GLB}}(t^*) > 0$ componentwise" if glb
+             else r"$\Delta u(t^*) > 0$ componentwise")
     why = f"computed {_fmt(vector)} N m" if vector is not None else ""
     return compare_claim(answer.key, answer.value, result, what=label, why=why)
 
@@ -143,16 +146,18 @@ def _compare_bound(answer: StatedBound, computed: Computed) -> Reference:
     name, bound = answer.name, answer.bound
     value = computed.values.get(sp.Symbol(name, real=True))
     result: bool | str = bool(value > bound) if value is not None else "undetermined"
-    why = (f"{name} = {value:.4g} with the given parameters" if value is not None
-           else f"{name} has no numeric value")
-    return compare_claim(f"{answer.key}.{name}", True, result, what=f"{name} > {bound:g}",
+    symbol = latex(sp.Symbol(name))
+    why = (f"${symbol} = {value:.4g}$ with the given parameters" if value is not None
+           else f"${symbol}$ has no numeric value")
+    return compare_claim(f"{answer.key}.{name}", True, result, what=f"${symbol} > {bound:g}$",
                          why=why)
 
 
 def _compare_larger(answer: StatedLarger, computed: Computed) -> Reference:
     """``larger``: the stated law with the larger torque, per joint."""
     num = computed.instant.numeric
-    why = (f"|u_FBL| = {_fmt(np.abs(num.u_fbl))}, |u_GLB| = {_fmt(np.abs(num.u_glb))} N m"
+    why = (f"$|u_{{\\mathrm{{FBL}}}}|$ = {_fmt(np.abs(num.u_fbl))} N m, "
+           f"$|u_{{\\mathrm{{GLB}}}}|$ = {_fmt(np.abs(num.u_glb))} N m"
            if num is not None else "")
     return compare_claim(answer.key, list(answer.value), list(computed.larger),
-                         what="larger |torque| per joint", why=why)
+                         what="larger torque $|u|$ per joint", why=why)

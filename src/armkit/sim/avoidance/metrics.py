@@ -102,14 +102,14 @@ def empty_metrics(count: int) -> dict[str, np.ndarray]:
 
 TABLE_COLUMNS = (
     ("success_rate", "success", "{:.1%}"),
-    ("collision_rate", "collision", "{:.1%}"),
+    ("collision_rate", "collisions", "{:.1%}"),
     ("stuck_rate", "stuck", "{:.1%}"),
-    ("path_error_rms", "path err rms", "{:.4f}"),
-    ("path_error_max", "path err max", "{:.4f}"),
-    ("min_clearance", "min clear", "{:+.4f}"),
-    ("switches", "switches", "{:.2f}"),
-    ("max_dq_jump", "max dq jump", "{:.3f}"),
-    ("completion_time", "T done", "{:.2f}"),
+    ("path_error_rms", "path error RMS [m]", "{:.4f}"),
+    ("path_error_max", "path error max [m]", "{:.4f}"),
+    ("min_clearance", "min clearance [m]", "{:+.4f}"),
+    ("switches", "switches per episode", "{:.2f}"),
+    ("max_dq_jump", "max joint-velocity jump [rad/s]", "{:.3f}"),
+    ("completion_time", "completion time [s]", "{:.2f}"),
 )
 
 
