@@ -79,3 +79,20 @@ def test_the_terminal_lists_the_differences_in_plain_text():
     assert "Where the stated solution differs (2):" in text
     assert "ex3 M(q^*): stated 6.625, computed 6.875 — stated 6.625" in text
     assert plain_math(r"$\frac{\dot{q}_{1}^{2}}{2}$") == "(q̇1²)/(2)"
+
+
+def test_a_superscript_on_a_matrix_is_a_superscript():
+    """A pmatrix raised to -1: the <msup> holds the matrix and the exponent, nothing else."""
+    import re
+
+    from armkit.report.mathml import to_mathml
+
+    markup = to_mathml(r"\begin{pmatrix}A \\ D\end{pmatrix}^{-1}")
+    inner = markup[markup.index("<msup>") + len("<msup>"):markup.rindex("</msup>")]
+    depth, children = 0, 0
+    for tag in re.finditer(r"<(/?)(\w+)[^>]*?(/?)>", inner):
+        closing, self_closing = tag.group(1), tag.group(3)
+        if not closing and depth == 0:
+            children += 1
+        depth += 0 if self_closing else (-1 if closing else 1)
+    assert children == 2, markup

@@ -119,6 +119,8 @@ def label(key: str, symbols: bool = True) -> str:
     keys nested in a value, whose meaning depends on the mapping that holds them.
     """
     key = str(key)
+    if "$" in key or " " in key:  # already words or math (``$q_{1} = 0$``)
+        return key
     if key in WORDS:
         return WORDS[key]
     symbol = _symbol(key) if symbols else None

@@ -19,6 +19,15 @@ _REWRITES = (
     (re.compile(r"\\label\{[^}]*\}"), ""),
     (re.compile(r"\\nonumber\b"), ""),
     (re.compile(r"\\notag\b"), ""),
+    # latex2mathml puts the delimiters of pmatrix/bmatrix/vmatrix and the matrix as separate
+    # children of <msup> (a superscript then sits on the baseline): use stretchy delimiters
+    # around a plain matrix, which it groups in one <mrow>.
+    (re.compile(r"\\begin\{pmatrix\}"), r"\\left(\\begin{matrix}"),
+    (re.compile(r"\\end\{pmatrix\}"), r"\\end{matrix}\\right)"),
+    (re.compile(r"\\begin\{bmatrix\}"), r"\\left[\\begin{matrix}"),
+    (re.compile(r"\\end\{bmatrix\}"), r"\\end{matrix}\\right]"),
+    (re.compile(r"\\begin\{vmatrix\}"), r"\\left|\\begin{matrix}"),
+    (re.compile(r"\\end\{vmatrix\}"), r"\\end{matrix}\\right|"),
 )
 
 

@@ -76,7 +76,7 @@ def test_ex3_reference_comparison_says_where_the_seed_slips(ex3):
     assert "does not follow from the stated formula" in verdict["M_value"].detail
     assert "without the term $I_{1} = 0.25$" in verdict["M_value"].detail
     assert "$I_{1} = 0$ (given $0.25$)" in verdict["isotropic"].detail
-    assert "inherits the stated M(q*)" in verdict["Mp_value"].detail
+    assert "inherits the stated $M(q^*)$" in verdict["Mp_value"].detail
     assert "$q_{2} = 3.5$" in verdict["isotropic"].detail
     assert (r"\text{computed} - \text{stated} = \frac{I_{2} \left(\dot{q}_{1} - \dot{q}_{2}"
             r"\right) \left(\dot{q}_{1} + \dot{q}_{2}\right)}{2}") in verdict["T2"].detail

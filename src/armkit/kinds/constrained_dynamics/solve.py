@@ -106,13 +106,13 @@ def _singular_results(st: Study) -> dict[str, Any]:
     """Return where A drops rank and det [A; D] vanishes, and whether that is on h(q) = 0."""
     out: dict[str, Any] = {
         "rank_drop": (None if st.rank_families is None
-                      else [f.text() for f in st.rank_families]),
-        "det_zero": [f.text() for f in st.det_families]}
+                      else [f.tex() for f in st.rank_families]),
+        "det_zero": [f.tex() for f in st.det_families]}
     if st.det_unsolved:
         out["det_zero_unsolved"] = list(st.det_unsolved)
     for name, reaches in (("rank_drop_on_manifold", st.rank_reach),
                           ("det_zero_on_manifold", st.det_reach)):
-        out[name] = {x.family.text(): {"at_params": x.at_params, "in_region": x.in_region,
+        out[name] = {x.family.tex(): {"at_params": x.at_params, "in_region": x.in_region,
                                        "witness_q": x.witness_q, "region_witness":
                                        dict(x.region_witness), "conditions": list(x.conditions)}
                      for x in reaches}

@@ -59,19 +59,21 @@ def reach_text(reach: Reachability, regioned: bool) -> str:
     """One sentence on whether a singular family lies on h(q) = 0."""
     parts = [f"${lx(sp.Eq(s, v))}$" for s, v in reach.family.values.items()]
     head = ", ".join(parts)
-    cond = (" (there h(q) = 0 requires " + ", ".join(f"${lx(c)} = 0$" for c in reach.conditions)
+    cond = (" (there $h(q) = 0$ requires " + ", ".join(f"${lx(c)} = 0$" for c in reach.conditions)
             + ")") if reach.conditions else ""
     if reach.at_params is True:
-        at = (" is **on** h(q) = 0 at the given parameter values, e.g. q = "
-              f"{[round(x, 4) for x in reach.witness_q or ()]}")
+        row = ", ".join(f"{x:.4g}" for x in reach.witness_q or ())
+        at = (" is **on** $h(q) = 0$ at the given parameter values, e.g. "
+              f"$q = ({row})$")
     elif reach.at_params is False:
-        at = " is not on h(q) = 0 at the given parameter values"
+        at = " is not on $h(q) = 0$ at the given parameter values"
     else:
         at = ""
     region = ""
     if regioned and reach.in_region is not None:
         if reach.in_region:
-            w = ", ".join(f"{k} = {v:.3g}" for k, v in reach.region_witness.items())
+            w = ", ".join(f"${lx(sp.Symbol(str(k)))} = {v:.3g}$"
+                          for k, v in reach.region_witness.items())
             region = f"; inside the parameter region it is reachable (e.g. {w})"
         else:
             region = "; it is not reachable anywhere in the parameter region"
@@ -80,24 +82,24 @@ def reach_text(reach: Reachability, regioned: bool) -> str:
 
 def det_summary(study: Study) -> str:
     """One sentence: where det [A; D] vanishes and whether that is on h(q) = 0."""
-    det = sp.sstr(study.completion.det)
-    unsolved = "; ".join(f"{sp.sstr(f)} = 0" for f in study.det_unsolved)
+    det = r"$\det \begin{pmatrix}A \\ D\end{pmatrix} = " + lx(study.completion.det) + "$"
+    unsolved = "; ".join(f"${lx(f)} = 0$" for f in study.det_unsolved)
     if not study.det_families:
-        return (f"det [A; D] = {det}; its zeros ({unsolved}) were not solved symbolically "
-                "(see the numeric survey)" if unsolved else f"det [A; D] = {det} never vanishes")
-    zeros = "; ".join(f.text() for f in study.det_families)
+        return (f"{det}; its zeros ({unsolved}) were not solved symbolically "
+                "(see the numeric survey)" if unsolved else f"{det} never vanishes")
+    zeros = "; ".join(f.tex() for f in study.det_families)
     if unsolved:
         zeros += f"; and where {unsolved} (not solved symbolically)"
     on = [r for r in study.det_reach if r.at_params]
     if on:
-        where = "; ".join(f"{r.family.text()} ({len(r.witnesses)} configuration"
+        where = "; ".join(f"{r.family.tex()} ({len(r.witnesses)} configuration"
                           f"{'s' if len(r.witnesses) != 1 else ''} found)" for r in on)
-        tail = f"on h(q) = 0 at the spec's values: {where}"
+        tail = f"on $h(q) = 0$ at the spec's values: {where}"
     elif any(r.at_params is False for r in study.det_reach):
-        tail = "none of them is on h(q) = 0 at the spec's values"
+        tail = "none of them is on $h(q) = 0$ at the spec's values"
     else:
-        tail = "not checked on h(q) = 0 (parameters without values)"
-    return f"det [A; D] = {det} vanishes where {zeros}; {tail}"
+        tail = "not checked on $h(q) = 0$ (parameters without values)"
+    return f"{det} vanishes where {zeros}; {tail}"
 
 
 def _reduced_steps(red: ReducedDynamics, label: str, full: bool = True) -> list[Step]:
