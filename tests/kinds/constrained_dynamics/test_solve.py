@@ -61,8 +61,8 @@ def test_builtin_exercise_4_references(ex4):
     disagree = sorted(name for name, ok in verdicts.items() if not ok)
     assert disagree == ["det_zero_reachable", "rank_drop_reachable"]
     details = {ref.name: ref.detail for ref in result.references}
-    assert "q2 = 0" in details["det_zero_reachable"]
-    assert "2*l1 - l2 < 0" in details["rank_drop_reachable"]
+    assert "$q_{2} = 0$" in details["det_zero_reachable"]  # reader text: TeX math
+    assert "$2 l_{1} - l_{2} < 0$" in details["rank_drop_reachable"]
 
 
 SPEC = """
