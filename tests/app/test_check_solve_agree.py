@@ -97,7 +97,6 @@ def test_a_dynamics_evaluation_with_symbolic_parameters_is_refused_by_both(tmp_p
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.slow
 def test_a_stated_number_without_evaluation_point_is_refused_by_both(tmp_path):
     text = _without(EX3.read_text(encoding="utf-8"),
                     "evaluate")

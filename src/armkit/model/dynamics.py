@@ -127,9 +127,7 @@ def _velocity_terms(M: sp.Matrix, q: Sequence[sp.Symbol], dq: Sequence[sp.Symbol
         for i in range(n):
             for j in range(n):
                 Ck[i, j] = sp.Rational(1, 2) * (dM[k][j][i] + dM[k][i][j] - dM[i][j][k])
-        if form == "dh-symbolic":
-            Ck = sp.Matrix(tidy_matrix(Ck, SPATIAL_CHAIN_TIDY))
-        elif form != "dh":
+        if form not in ("dh", "dh-symbolic"):  # DH: C_k from the tidied M, c and S tidied
             Ck = sp.Matrix(tidy_matrix(Ck, PLANAR_BODIES_TIDY)) if form == "bodies" else \
                 Ck.applyfunc(collect_trig)
         christoffel.append(IM(Ck))
