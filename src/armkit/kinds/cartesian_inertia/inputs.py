@@ -1,6 +1,7 @@
 """Reading a ``cartesian-inertia`` spec into a frozen record: robot, ``[evaluate]``, answers.
 
-``[evaluate]`` keys: ``q`` (required), ``forces = [[Fx, Fy], ...]``, ``task = "position" |
+``[evaluate]`` (optional: without it the problem is symbolic only) keys: ``q`` (required
+in it), ``forces = [[Fx, Fy], ...]``, ``task = "position" |
 "pose"``, ``skeleton = [[x(q), y(q)], ...]`` (points drawn as the robot), ``grid = [[min,
 max], [min, max]]`` (joint ranges of the figures over configurations), ``grid_points``.
 ``[reference]`` holds stated answers: the names of :data:`KNOWN`, the elements ``Mp11``,
