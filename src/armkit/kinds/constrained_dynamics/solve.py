@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
-import sympy as sp
 
 from armkit.analysis.constrained.constraints import Constraints, holonomic_constraints
 from armkit.analysis.constrained.numeric import ConstrainedModel, NumericConstraints
@@ -32,6 +31,7 @@ from armkit.kinds.constrained_dynamics.steps import det_summary
 from armkit.kinds.constrained_dynamics.steps import steps as derivation_steps
 from armkit.model.dynamics import derive_dynamics
 from armkit.results import Animation, ProblemResult, Reference
+from armkit.symbolic.latex import latex
 
 NAME = "constrained-dynamics"
 ON_MANIFOLD = 1e-9
@@ -108,13 +108,13 @@ def _singular_results(st: Study) -> dict[str, Any]:
     """Return where A drops rank and det [A; D] vanishes, and whether that is on h(q) = 0."""
     out: dict[str, Any] = {
         "rank_drop": (None if st.rank_families is None
-                      else [f.text() for f in st.rank_families]),
-        "det_zero": [f.text() for f in st.det_families]}
+                      else [f.tex() for f in st.rank_families]),
+        "det_zero": [f.tex() for f in st.det_families]}
     if st.det_unsolved:
         out["det_zero_unsolved"] = list(st.det_unsolved)
     for name, reaches in (("rank_drop_on_manifold", st.rank_reach),
                           ("det_zero_on_manifold", st.det_reach)):
-        out[name] = {x.family.text(): {"at_params": x.at_params, "in_region": x.in_region,
+        out[name] = {x.family.tex(): {"at_params": x.at_params, "in_region": x.in_region,
                                        "witness_q": x.witness_q, "region_witness":
                                        dict(x.region_witness), "conditions": list(x.conditions)}
                      for x in reaches}
@@ -168,7 +168,8 @@ def reference_findings(references: tuple[Reference, ...]) -> list[str]:
 def summary(cons: Constraints, st: Study, references: tuple[Reference, ...]) -> str:
     """Return the one-line summary of the problem."""
     agree = sum(x.agrees for x in references)
-    return (f"M = {cons.m} constraints, det [A; D] = {sp.sstr(st.completion.det)}"
+    return (f"{cons.m} constraints, $\\det \\begin{{pmatrix}}A \\\\ D\\end{{pmatrix}} = "
+            f"{latex(st.completion.det)}$"
             + (f", references {agree}/{len(references)} agree" if references else ""))
 
 
