@@ -35,17 +35,26 @@ closed form :math:`\dot q_{track} + Q^{-1} \nabla H_k\, s / (\nabla H_k^T Q^{-1}
 ``task-priority`` and ``cbf-qp`` use the soft minimum over links (:func:`soft_clearance`)
 for the null-space gradient, so their commands do not jump when the critical link changes.
 
+``predictive`` — a short-horizon sampling MPC over joint velocities with the clearance
+as a constraint, side selection and a look term (:mod:`armkit.control.predictive`).
+
+``neo`` — the NEO QP of Haviland & Corke (2021): slack on the path, velocity dampers on
+every link within the influence distance, manipulability in the cost
+(:mod:`armkit.control.neo`; solved by :func:`barrier_qp` around its nominal command).
+
 Every law is then scaled uniformly into the joint-velocity limits.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal, NamedTuple
 
 import numpy as np
 
 from armkit.control.kernels import tracking_kernel
+from armkit.control.neo import neo_nominal
+from armkit.control.predictive import STATE_SIZE, path_normal, predictive_kernel
 from armkit.control.redundancy import Task, task_priority
 from armkit.control.redundancy.batched import (
     dot_last,
@@ -56,9 +65,11 @@ from armkit.control.redundancy.batched import (
 )
 from armkit.errors import ModelError
 from armkit.world.clearance import Clearance, ClearanceKind, LinkClearances
+from armkit.world.kinematics import chain_points
 
-Scheme = Literal["switching", "task-priority", "cbf-qp"]
-SCHEMES: tuple[Scheme, ...] = ("switching", "task-priority", "cbf-qp")
+Scheme = Literal["switching", "task-priority", "cbf-qp", "predictive", "neo"]
+SCHEMES: tuple[Scheme, ...] = ("switching", "task-priority", "cbf-qp", "predictive", "neo")
+SIDES = ("away", "base", "free")
 
 
 @dataclass(frozen=True)
@@ -91,6 +102,19 @@ class AvoidanceController:
     smoothing : float
         ``task-priority``, ``cbf-qp``: length :math:`1/\kappa` of the soft minimum over
         links used for the avoidance task and the null-space gradient [m].
+    horizon : float
+        ``predictive``: prediction horizon [s] (``horizon_steps`` samples).
+    horizon_steps : int
+        ``predictive``: samples of the rollout.
+    side : {"base", "free"}
+        ``predictive``: sideways deviations only to the base's side of the path, or both.
+    look : float
+        ``predictive``: weight of the look term (links within ``look_reach`` of the sensor).
+    look_reach : float
+        ``predictive``: distance of the joints from the end effector beyond which the look
+        term grows [m].
+    manipulability : float
+        ``neo``: weight of the manipulability gradient in the cost [1/s].
     """
 
     scheme: Scheme
@@ -105,12 +129,48 @@ class AvoidanceController:
     mu: float = 1e-2
     constraints: int = 3
     smoothing: float = 0.05
+    horizon: float = 1.0
+    horizon_steps: int = 4
+    side: str = "base"
+    look: float = 0.0
+    look_reach: float = 1.3
+    manipulability: float = 0.0
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def name(self) -> str:
         """The label, or the scheme if none was given."""
         return self.label or self.scheme
+
+
+class Context(NamedTuple):
+    """What the model-based laws (``predictive``, ``neo``) need beyond the Jacobian.
+
+    Attributes
+    ----------
+    q : ndarray, shape (m, n)
+        Joint angles [rad].
+    lengths : ndarray, shape (n,)
+        Link lengths [m].
+    A, B : ndarray, shape (2,)
+        Path end points [m].
+    center, radius, known : ndarray, shapes (m, 2), (m,), (m,)
+        The controller's obstacle estimate (never the true obstacle).
+    prev_dq : ndarray, shape (m, n)
+        Command of the previous sample [rad/s].
+    state : ndarray, shape (m, STATE_SIZE)
+        The law's memory (zeros at the start).
+    """
+
+    q: np.ndarray
+    lengths: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    center: np.ndarray
+    radius: np.ndarray
+    known: np.ndarray
+    prev_dq: np.ndarray
+    state: np.ndarray
 
 
 class Command(NamedTuple):
@@ -125,11 +185,14 @@ class Command(NamedTuple):
         (``task-priority``), barrier constraint active (``cbf-qp``).
     scale : ndarray, shape (...)
         Factor applied by the joint-velocity saturation.
+    state : ndarray or None
+        The law's memory after this sample (``predictive``), else None.
     """
 
     dq: np.ndarray
     mode: np.ndarray
     scale: np.ndarray
+    state: np.ndarray | None = None
 
 
 def smoothstep(x: np.ndarray) -> np.ndarray:
@@ -303,7 +366,7 @@ def _enumerate_active_sets(G, MG, h, slack0, finite, nominal, best, best_cost, a
 
 def compute_command(controller: AvoidanceController, J: np.ndarray, p: np.ndarray,
                     p_desired: np.ndarray, v_desired: np.ndarray, links: LinkClearances,
-                    dq_max: np.ndarray | float) -> Command:
+                    dq_max: np.ndarray | float, context: Context | None = None) -> Command:
     """Joint velocities of ``controller`` for a batch of states.
 
     Parameters
@@ -318,6 +381,8 @@ def compute_command(controller: AvoidanceController, J: np.ndarray, p: np.ndarra
         critical one, :func:`select_critical`; ``cbf-qp`` uses all).
     dq_max : float or ndarray, shape (n,)
         Joint-velocity limits [rad/s].
+    context : Context, optional
+        Needed by ``predictive`` and ``neo``.
 
     Returns
     -------
@@ -347,7 +412,57 @@ def compute_command(controller: AvoidanceController, J: np.ndarray, p: np.ndarra
         dq = dq_track + lam[..., None] * (dq_prio - dq_track)
     elif scheme == "cbf-qp":
         dq, mode = barrier_qp(controller, J, dq_track, links, controller.constraints)
+    elif scheme in ("predictive", "neo"):
+        if context is None:
+            raise ModelError(f"the {scheme} law needs the arm's state (a Context)")
+        if scheme == "predictive":
+            return _predictive(controller, p_desired, v_desired, clearance.gradient,
+                               np.broadcast_to(np.asarray(dq_max, dtype=float), J.shape[-1:]),
+                               context)
+        dq, mode = _neo(controller, J, reference, links, context)
     else:
         raise ModelError(f"unknown scheme {scheme!r} (expected one of {SCHEMES})")
     dq, scale = saturate(dq, dq_max)
     return Command(dq, mode, scale)
+
+
+def _neo(controller: AvoidanceController, J: np.ndarray, reference: np.ndarray,
+         links: LinkClearances, context: Context) -> tuple[np.ndarray, np.ndarray]:
+    """NEO: its nominal command, then velocity dampers on the links within ``activation``."""
+    points = chain_points(context.q, context.lengths)
+    nominal = neo_nominal(J, points, reference, controller.mu, controller.manipulability)
+    d_s, d_i = controller.epsilon, controller.activation
+    damper = replace(controller, gamma=controller.gamma / (d_i - d_s), epsilon=d_s)
+    influenced = links._replace(H=np.where(links.H < d_i, links.H, np.inf))
+    return barrier_qp(damper, J, nominal, influenced, controller.constraints)
+
+
+def _predictive(controller: AvoidanceController, p_desired: np.ndarray,
+                v_desired: np.ndarray, gradient: np.ndarray, dq_max: np.ndarray,
+                context: Context) -> Command:
+    """Run the sampling MPC of :mod:`armkit.control.predictive` (its own saturation)."""
+    c = controller
+    reach = c.look_reach
+    w_barrier, w_effort, w_jump = PREDICTIVE_WEIGHTS
+    params = np.array([c.epsilon, c.activation, c.horizon / c.horizon_steps, c.horizon_steps,
+                       *PREDICTIVE_STEPS, w_barrier, c.look, w_effort, w_jump, reach,
+                       float(("free", "base", "away").index(c.side))])
+    m = context.q.shape[0]
+    dq, state, _, mode = predictive_kernel(
+        np.ascontiguousarray(context.q, dtype=float), np.asarray(context.lengths, float),
+        np.ascontiguousarray(p_desired), np.ascontiguousarray(v_desired),
+        np.asarray(context.B, float), path_normal(np.asarray(context.A, float),
+                                                  np.asarray(context.B, float)),
+        np.asarray(c.Kp, dtype=float), np.ascontiguousarray(context.center),
+        np.ascontiguousarray(context.radius), np.ascontiguousarray(context.known),
+        np.ascontiguousarray(gradient, dtype=float), np.ascontiguousarray(context.prev_dq),
+        np.ascontiguousarray(context.state[:, :STATE_SIZE]), np.ascontiguousarray(dq_max),
+        params)
+    return Command(dq, mode, np.ones(m), state)
+
+
+PREDICTIVE_STEPS = (0.005, 0.0, 0.02, 0.6, 1.0)
+"""``predictive``: parameter steps per sample (delta_a [m], unused, delta_c [rad/s]) and
+the bounds a_max [m] of the sideways offset of the reference, c_max [rad/s]."""
+PREDICTIVE_WEIGHTS = (1e3, 1e-3, 0.1)
+"""``predictive``: weights w_barrier, w_effort [m²s²], w_jump [m²s²/rad²] of the cost."""

@@ -25,10 +25,11 @@ def validate(spec):
 
 
 def test_builtin_spec_validates():
-    """The built-in ex1 reads into a 3R arm with the three schemes."""
+    """The built-in ex1 reads into a 3R arm with the exam's law and every scheme."""
     scenario = validate(load_spec("exam-2020-09-11/ex1"))
     assert scenario.lengths == (1.0, 1.0, 1.0)
-    assert {c.scheme for c in scenario.controllers} == {"switching", "task-priority", "cbf-qp"}
+    assert {c.scheme for c in scenario.controllers} == {"switching", "task-priority", "cbf-qp",
+                                                              "predictive", "neo"}
 
 
 @pytest.mark.slow

@@ -227,3 +227,14 @@ def animation(path: Path, scenario: Scenario, trajectory: Trajectory, title: str
     movie = FuncAnimation(fig, draw, frames=len(index), blit=False)
     movie.save(str(path), writer=PillowWriter(fps=8))
     plt.close(fig)
+
+
+def failure_figure(folder: Path, problem_id: str, scenario: Scenario,
+                   trajectories: Mapping[str, Trajectory]) -> list[Figure]:
+    """Snapshots of each law's typical failure (titles name the law, mode and episode)."""
+    if not trajectories:
+        return []
+    snapshots(folder / f"{problem_id}_failures.png", scenario, trajectories)
+    return [Figure(f"figures/{problem_id}_failures.png", "Typical failure of each law in the "
+                   "Monte Carlo (the episode of its most common failure mode with the median "
+                   "end time): robot snapshots, sensed points, the true obstacle.")]

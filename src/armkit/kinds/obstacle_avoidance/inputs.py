@@ -16,7 +16,7 @@ from typing import NamedTuple, TypeVar
 
 import numpy as np
 
-from armkit.control.avoidance import SCHEMES, AvoidanceController
+from armkit.control.avoidance import SCHEMES, SIDES, AvoidanceController, Scheme
 from armkit.errors import SpecError
 from armkit.sim.avoidance.scenario import (
     MAX_EPISODES,
@@ -37,7 +37,16 @@ TASK_KEYS = ("A", "B", "v", "tolerance", "q0", "phi", "elbow")
 OBSTACLE_KEYS = ("center", "radius", "rho", "bearing")
 SENSOR_KEYS = ("range", "rays", "noise")
 CONTROLLER_KEYS = ("name", "label", "clearance", "epsilon", "alpha", "Kp", "activation",
-                   "k_avoid", "gamma", "mu", "constraints", "smoothing")
+                   "k_avoid", "gamma", "mu", "constraints", "smoothing", "horizon",
+                   "horizon_steps", "side", "look", "look_reach", "manipulability")
+SCHEME_DEFAULTS: dict[str, dict[str, float]] = {
+    # per scheme, the defaults that differ from the common ones (lengths in units of L),
+    # chosen by measurement on 1,000-episode subsets (docs/obstacle-avoidance.md)
+    "task-priority": {"mu": 0.3},
+    "predictive": {"epsilon": 0.05, "activation": 0.15},
+    "neo": {"epsilon": 0.05, "activation": 0.3, "gamma": 1.0},
+}
+"""Scheme-specific defaults: epsilon and activation in units of L, the rest as given."""
 SIMULATE_KEYS = ("dt", "T", "dq_max", "stuck_window", "stuck_distance")
 SWEEP_KEYS = ("episodes", "seed", "chunk", "quick_episodes", "solve_episodes")
 REFERENCE_KEYS = ("tracks_exactly_when_far", "path_abandoned_during_avoidance",
@@ -276,11 +285,7 @@ def _read_controllers(spec: Spec, L: float) -> tuple[AvoidanceController, ...]:
     """Read the ``[[controllers]]`` rows (default: one of each scheme), with distinct names."""
     rows = spec.table().tables("controllers") if "controllers" in spec.data else []
     if not rows:
-        return tuple(AvoidanceController(s, epsilon=0.1 * L, activation=0.3 * L,
-                                         alpha=0.5, k_avoid=1.0,
-                                         mu=0.3 if s == "task-priority" else 0.1,
-                                         smoothing=0.05 * L)
-                     for s in SCHEMES)
+        return tuple(_default_controller(s, L) for s in SCHEMES)
     controllers: list[AvoidanceController] = []
     names: set[str] = set()
     for row in rows:
@@ -293,23 +298,40 @@ def _read_controllers(spec: Spec, L: float) -> tuple[AvoidanceController, ...]:
     return tuple(controllers)
 
 
+def _default_controller(scheme: Scheme, L: float) -> AvoidanceController:
+    """Return the scheme at its defaults (what ``[[controllers]]`` omitted compares)."""
+    own = SCHEME_DEFAULTS.get(scheme, {})
+    return AvoidanceController(
+        scheme, epsilon=own.get("epsilon", 0.1) * L, activation=own.get("activation", 0.3) * L,
+        alpha=0.5, k_avoid=1.0, mu=own.get("mu", 0.1), gamma=own.get("gamma", 5.0),
+        smoothing=0.05 * L, look_reach=1.3 * L)
+
+
 def _read_controller(row: Table, L: float) -> AvoidanceController:
     """Read one ``[[controllers]]`` row."""
     row.check_keys(CONTROLLER_KEYS)
     scheme = _read_choice(row, "name", SCHEMES)
+    own = SCHEME_DEFAULTS.get(scheme, {})
     label = row.string("label", "")
-    epsilon = row.value("epsilon", 0.1 * L, positive=True)
+    epsilon = row.value("epsilon", own.get("epsilon", 0.1) * L, positive=True)
     controller = AvoidanceController(
         scheme=scheme, label=label,
         clearance=_read_choice(row, "clearance", CLEARANCE_KINDS, "skeleton"),
         epsilon=epsilon, alpha=row.value("alpha", 1.0, positive=True),
         Kp=tuple(map(tuple, row.gains("Kp", 2) if "Kp" in row else 5.0 * np.eye(2))),
-        activation=row.value("activation", 3.0 * epsilon, positive=True),
+        activation=row.value("activation", own["activation"] * L if "activation" in own
+                             else 3.0 * epsilon, positive=True),
         k_avoid=row.value("k_avoid", 1.0, positive=True),
-        gamma=row.value("gamma", 5.0, positive=True),
-        mu=row.value("mu", 0.3 if scheme == "task-priority" else 0.1, positive=True),
+        gamma=row.value("gamma", own.get("gamma", 5.0), positive=True),
+        mu=row.value("mu", own.get("mu", 0.1), positive=True),
         constraints=row.integer("constraints", 3, minimum=1, maximum=6),
-        smoothing=row.value("smoothing", 0.05 * L, positive=True))
+        smoothing=row.value("smoothing", 0.05 * L, positive=True),
+        horizon=row.value("horizon", 1.0, positive=True),
+        horizon_steps=row.integer("horizon_steps", 4, minimum=1, maximum=20),
+        side=_read_choice(row, "side", SIDES, "base"),
+        look=row.value("look", 0.0, nonnegative=True),
+        look_reach=row.value("look_reach", 1.3 * L, positive=True),
+        manipulability=row.value("manipulability", 0.0, nonnegative=True))
     if controller.activation <= controller.epsilon:
         raise row.error("activation", f"activation ({controller.activation:g}) must be "
                         f"larger than epsilon ({controller.epsilon:g})")

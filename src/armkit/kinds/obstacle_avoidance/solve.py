@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from armkit.kinds import ProgressTask, SolveContext
-from armkit.kinds.obstacle_avoidance.figures import draw_figures
+from armkit.kinds.obstacle_avoidance.figures import draw_figures, failure_figure
 from armkit.kinds.obstacle_avoidance.inputs import AvoidanceInputs
 from armkit.kinds.obstacle_avoidance.references import (
     TrackingCheck,
@@ -29,6 +29,7 @@ from armkit.kinds.obstacle_avoidance.steps import derivation_steps
 from armkit.results import ProblemResult, Reference
 from armkit.sim.avoidance import (
     STATUS_NAMES,
+    EpisodeMetrics,
     Obstacles,
     Scenario,
     Trajectory,
@@ -39,6 +40,7 @@ from armkit.sim.avoidance import (
     simulate_batch,
     simulate_episode,
 )
+from armkit.sim.avoidance.ranking import failure_modes, format_ranking, rank
 
 NAME = "obstacle-avoidance"
 QUICK_EPISODES_CAP = 60
@@ -83,6 +85,8 @@ class MonteCarlo:
         the sensor's range.
     seconds : float
         Wall time [s].
+    metrics : dict of str to EpisodeMetrics
+        Per controller, every episode (for the ranking and the failure modes).
     """
 
     episodes: int
@@ -91,6 +95,7 @@ class MonteCarlo:
     statuses: dict[str, np.ndarray]
     unseen: dict[str, tuple[int, int]]
     seconds: float
+    metrics: dict[str, EpisodeMetrics]
 
 
 def solve(inputs: AvoidanceInputs, context: SolveContext) -> ProblemResult:
@@ -105,15 +110,20 @@ def solve(inputs: AvoidanceInputs, context: SolveContext) -> ProblemResult:
     references = compare_claims(inputs.stated, measure_claims(scenario, sweep.summary,
                                                               tracking))
     findings = reference_findings(references) + sweep_findings(sweep)
+    ranking = rank(sweep.metrics)
+    modes = {n: failure_modes(m, np.arange(sweep.episodes)) for n, m in sweep.metrics.items()}
     results = record_results(scenario, case, sweep, tracking)
+    results["ranking"], results["failure_modes"] = ranking, modes
 
     figures = draw_figures(context.figures_dir, context.problem_id, scenario,
                            case.trajectories, sweep.centers, sweep.statuses,
                            frames=12 if context.quick else 40)
+    figures += failure_figure(context.figures_dir, context.problem_id, scenario,
+                              typical_failures(scenario, modes))
     progress.advance()
     progress.close()
     steps = derivation_steps(scenario, format_table(sweep.summary), sweep.episodes,
-                             sweep.seconds)
+                             sweep.seconds, format_ranking(ranking), modes)
     spec = inputs.spec
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          results=results, findings=findings, references=references,
@@ -151,6 +161,22 @@ def run_representative_case(scenario: Scenario, progress: ProgressTask | None = 
     return RepresentativeCase(obstacle, trajectories, metrics)
 
 
+def typical_failures(scenario: Scenario, modes: dict[str, dict[str, Any]]
+                     ) -> dict[str, Trajectory]:
+    """Record each law's typical failed episode (titled ``law: mode, episode i``)."""
+    out = {}
+    for controller in scenario.controllers:
+        mode = modes[controller.name]
+        if mode["typical_episode"] is None:
+            continue
+        episode = mode["typical_episode"]
+        _, trajectory = simulate_episode(scenario, controller, episode, record=True)
+        if trajectory is not None:
+            label = mode["mode"].replace("_", " ")
+            out[f"{controller.name}: {label}, episode {episode}"] = trajectory
+    return out
+
+
 def _far_obstacle(scenario: Scenario) -> Obstacles:
     """Return an obstacle far below the base: never sensed, never in play."""
     return Obstacles(np.array([[0.0, -1e3]]), np.array([scenario.obstacles.radius_bound]),
@@ -178,9 +204,10 @@ def run_monte_carlo(scenario: Scenario, episodes: int, progress: ProgressTask | 
     start = time.perf_counter()
     index = np.arange(episodes)
     obstacles = sample_obstacles(scenario, index)
-    summary, statuses, unseen = {}, {}, {}
+    summary, statuses, unseen, every = {}, {}, {}, {}
     for controller in scenario.controllers:
         metrics = simulate_batch(scenario, controller, index, obstacles)
+        every[controller.name] = metrics
         summary[controller.name] = aggregate(metrics)
         statuses[controller.name] = metrics.status
         collided = metrics.status == 1
@@ -189,7 +216,7 @@ def run_monte_carlo(scenario: Scenario, episodes: int, progress: ProgressTask | 
         if progress is not None:
             progress.advance()
     return MonteCarlo(episodes, obstacles.center, summary, statuses, unseen,
-                      time.perf_counter() - start)
+                      time.perf_counter() - start, every)
 
 
 # ------------------------------------------------------------------------------------------

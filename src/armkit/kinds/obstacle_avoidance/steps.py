@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from armkit.results import Step
 from armkit.sim.avoidance.scenario import Scenario
 
 
 def derivation_steps(scenario: Scenario, table: list[list[str]], episodes: int,
-                     seconds: float) -> list[Step]:
+                     seconds: float, ranking: list[list[str]] | None = None,
+                     modes: dict[str, dict[str, Any]] | None = None) -> list[Step]:
     """Return the steps of the solution sheet.
 
     Parameters
@@ -19,10 +22,35 @@ def derivation_steps(scenario: Scenario, table: list[list[str]], episodes: int,
         Monte Carlo episodes per controller.
     seconds : float
         Wall time of the Monte Carlo [s].
+    ranking : list of list of str, optional
+        :func:`armkit.sim.avoidance.ranking.format_ranking` (header first).
+    modes : dict, optional
+        :func:`armkit.sim.avoidance.ranking.failure_modes` by law.
     """
-    return [_task_step(scenario), _clearance_step(), _controllers_step(),
-            Step("Monte Carlo", f"{episodes} obstacles per controller in {seconds:.1f} s.\n\n"
-                 + _markdown_table(table))]
+    steps = [_task_step(scenario), _clearance_step(), _controllers_step(),
+             Step("Monte Carlo", f"{episodes} obstacles per controller in {seconds:.1f} s.\n\n"
+                  + _markdown_table(table))]
+    if ranking is not None and modes is not None:
+        steps.append(_ranking_step(ranking, modes))
+    return steps
+
+
+def _ranking_step(ranking: list[list[str]], modes: dict[str, dict[str, Any]]) -> Step:
+    failures = [["law", "collision, never seen", "collision, seen", "stuck", "timeout",
+                 "typical failure (episode)"]]
+    for name, m in modes.items():
+        typical = ("none" if m["mode"] is None
+                   else f"{m['mode'].replace('_', ' ')} ({m['typical_episode']})")
+        failures.append([name, str(m["blind_collision"]), str(m["seen_collision"]),
+                         str(m["stuck"]), str(m["timeout"]), typical])
+    return Step(
+        "Ranking and failure modes",
+        "The laws ranked by success rate (then fewer collisions, fewer stuck episodes), "
+        "with 95 % intervals: Wilson score intervals for the rates, a percentile bootstrap "
+        "over episodes (1,000 resamples) for the means.\n\n" + _markdown_table(ranking)
+        + "\nFailures by mode (a collision is *never seen* when the obstacle came within "
+        "epsilon of a link while beyond the sensor's range from the end effector):\n\n"
+        + _markdown_table(failures))
 
 
 def _markdown_table(table: list[list[str]]) -> str:
@@ -54,7 +82,11 @@ def _controllers_step() -> Step:
     return Step(
         "Controllers",
         "The seed's switching law (3), a task-priority law (footnote 1: 1-D avoidance "
-        "task, tracking in its null space, smooth activation) and a CBF quadratic program.",
+        "task, tracking in its null space, smooth activation), a CBF quadratic program, a "
+        "short-horizon predictive law (the cheapest of 25 candidate joint velocities rolled "
+        "out on the obstacle estimate, clearance as a constraint, deviations only to the "
+        "base's side of the path) and the NEO QP of Haviland & Corke (slack on the path, "
+        "velocity dampers on the links).",
         (r"\dot{\mathbf{q}} = \begin{cases} \mathbf{J}^\# (\dot{\mathbf{p}}_d + \mathbf{K}_P"
          r" (\mathbf{p}_d - \mathbf{p})) + (\mathbf{I} - \mathbf{J}^\#\mathbf{J}) \alpha "
          r"\nabla_{\mathbf{q}} H & H > \epsilon \\ \alpha \nabla_{\mathbf{q}} H & H \le "

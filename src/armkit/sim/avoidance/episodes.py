@@ -21,7 +21,8 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from armkit.control.avoidance import AvoidanceController, compute_command
+from armkit.control.avoidance import AvoidanceController, Context, compute_command
+from armkit.control.predictive import STATE_SIZE
 from armkit.sim.avoidance.metrics import (
     COLLISION,
     STUCK,
@@ -70,6 +71,7 @@ class _State:
     est_center: np.ndarray    # the controller's obstacle estimate (updated when sensing)
     est_radius: np.ndarray
     est_known: np.ndarray
+    law_state: np.ndarray     # the controller's memory (predictive: its last parameters)
 
     def keep(self, keep: np.ndarray) -> "_State":
         return _State(**{k: v[keep] for k, v in self.__dict__.items()})
@@ -92,7 +94,8 @@ def _initial_state(scenario: Scenario, slots: np.ndarray, episodes: np.ndarray,
         jump_switch=np.zeros(m), jump_smooth=np.zeros(m), max_dq=np.zeros(m),
         avoid_steps=np.zeros(m), mark=np.full(m, float(np.hypot(*(A - B)))),
         mark_time=np.zeros(m), blind=np.zeros(m, bool), est_center=np.zeros((m, 2)),
-        est_radius=np.zeros(m), est_known=np.zeros(m, bool))
+        est_radius=np.zeros(m), est_known=np.zeros(m, bool),
+        law_state=np.zeros((m, STATE_SIZE)))
 
 
 class Sample(NamedTuple):
@@ -124,8 +127,15 @@ def _sample(scenario: Scenario, controller: AvoidanceController, s: _State, k: i
     links = link_clearances(P, s.est_center, s.est_radius, controller.clearance,
                             known=s.est_known)
     p_d, v_d = scenario.task.desired(np.full(s.q.shape[0], t))
+    context = None
+    if controller.scheme in ("predictive", "neo"):
+        context = Context(s.q, np.array(scenario.lengths), np.array(scenario.task.A),
+                          np.array(scenario.task.B), s.est_center, s.est_radius, s.est_known,
+                          s.prev_dq, s.law_state)
     command = compute_command(controller, end_effector_jacobian(P), p, p_d, v_d, links,
-                              np.array(scenario.dq_max))
+                              np.array(scenario.dq_max), context)
+    if command.state is not None:
+        s.law_state = command.state
     _apply_command(scenario, s, command.dq, command.mode, e, live, k)
     estimate_H = links.H.min(axis=-1) if want_readings else None  # only recorded
     return Sample(P, true_H, status, command.dq, command.mode, estimate_H, readings, e)

@@ -1,0 +1,266 @@
+r"""A short-horizon predictive avoidance law over joint velocities (sampling MPC).
+
+At every sample the law builds a small set of candidate joint velocities around the one
+it chose at the previous sample, rolls each one out over a short horizon on the
+controller's own model (the arm's kinematics and its *estimate* of the obstacle, never
+the true one) and applies the cheapest. A candidate is
+
+.. math:: \dot q_c = \operatorname{sat}\big(J^\#(\dot r + a\,u_\perp - s\,\dot p_d)
+   + c\,z\big), \qquad (a, s, c) \in (a, s, c)_{prev} + \delta \{-1, 0, 1\}^3,
+
+with :math:`u_\perp` the unit normal of the path pointing to the base's side, ``a`` a
+sideways velocity [m/s], ``s`` in [0, 1] the fraction of the path speed held back, ``z``
+a unit self-motion direction (the null vector :math:`J_1 \times J_2` of J for n = 3,
+else the normalised null-space projection of the clearance gradient, or of the last
+joint's axis while no obstacle is known) and ``c`` its speed [rad/s]. Moving
+the parameters by at most one step per sample bounds the change of the command, so the
+law cannot chatter. Holding :math:`\dot q_c` for the horizon (``steps`` samples of
+``step`` seconds), its cost is
+
+.. math:: \sum_j \lVert p(q_j) - p_d(t + \tau_j)\rVert^2
+   + w_b \sum_j \max(0, d_s - H(q_j))^2 + w_v \sum_j V(q_j)
+   + w_u (a^2 + s^2 + c^2) + w_\Delta \lVert \dot q_c - \dot q_{prev}\rVert^2
+   + 10^6 [\min_j H(q_j) < \epsilon] (1 + \epsilon - \min_j H(q_j)),
+
+the last term the clearance *constraint* (violating candidates are chosen only when
+every candidate violates it, then the one violating least). :math:`V = \tfrac12
+\sum_k \max(0, \lVert p_k - p_e\rVert - \rho_v)^2` over the joints is the *look* term:
+it keeps the links within :math:`\rho_v` of the end-effector sensor, so an obstacle
+that comes near a link is in the sensor's range first (it uses the sensor's range
+only, not the obstacle). With ``side = "base"`` the sideways velocity may only point
+to the base's side (``a >= 0``): passing an obstacle on the path on the far side
+wraps the links around it (docs/obstacle-avoidance.md).
+
+The kernel loops over episodes and gives the same bits for an episode whatever batch
+it is in, so the one-episode and batched simulators agree exactly.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+STATE_SIZE = 3
+"""Length of the law's memory per episode: the parameters a and c chosen last, and a
+flag set after the first sample (no jump cost at the start, when there is no previous
+command)."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _points(q, dq, tau, lengths, out):  # pragma: no cover
+    """Chain points of q + tau dq into ``out`` (n + 1, 2)."""
+    n = lengths.shape[0]
+    theta = 0.0
+    out[0, 0] = 0.0
+    out[0, 1] = 0.0
+    for k in range(n):
+        theta = theta + (q[k] + tau * dq[k])
+        out[k + 1, 0] = out[k, 0] + lengths[k] * np.cos(theta)
+        out[k + 1, 1] = out[k, 1] + lengths[k] * np.sin(theta)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _clearance(P, cx, cy, r):  # pragma: no cover
+    """Smallest distance of the chain's segments to the disc (cx, cy, r) [m]."""
+    n = P.shape[0] - 1
+    best = np.inf
+    for k in range(n):
+        ax, ay = P[k, 0], P[k, 1]
+        ex, ey = P[k + 1, 0] - ax, P[k + 1, 1] - ay
+        den = ex * ex + ey * ey
+        u = ((cx - ax) * ex + (cy - ay) * ey) / den if den > 0.0 else 0.0
+        u = min(max(u, 0.0), 1.0)
+        dx, dy = ax + u * ex - cx, ay + u * ey - cy
+        best = min(best, np.sqrt(dx * dx + dy * dy) - r)
+    return best
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _look(P, reach):  # pragma: no cover
+    """V = 1/2 sum_k max(0, |p_k - p_e| - reach)^2 over the joints 1..n-1."""
+    n = P.shape[0] - 1
+    value = 0.0
+    for k in range(1, n):
+        d = np.hypot(P[k, 0] - P[n, 0], P[k, 1] - P[n, 1]) - reach
+        if d > 0.0:
+            value += 0.5 * d * d
+    return value
+
+
+_GRID = np.array([-4.0, -1.0, 0.0, 1.0, 4.0])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, out):  # pragma: no cover
+    """q_c = sat(J# (r + K_P a u_perp) + c z) into ``out``; returns nothing."""
+    n = out.shape[0]
+    x0 = r[0] + a * (Kp[0, 0] * u_perp[0] + Kp[0, 1] * u_perp[1])
+    x1 = r[1] + a * (Kp[1, 0] * u_perp[0] + Kp[1, 1] * u_perp[1])
+    ratio = 0.0
+    for j in range(n):
+        out[j] = Jp[j, 0] * x0 + Jp[j, 1] * x1 + c * z[j]
+        ratio = max(ratio, abs(out[j]) / dq_max[j])
+    if ratio > 1.0:
+        for j in range(n):
+            out[j] = out[j] / ratio
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, started, a, c,
+                 params, P, W, bound):  # pragma: no cover
+    """Cost of holding ``dq`` over the horizon (see the module); ``P``, ``W`` are scratch.
+
+    The absolute link angles advance by rotations (one cosine and sine per link and
+    candidate). All terms are non-negative, so the sum stops (returning a value above
+    ``bound``) as soon as it exceeds ``bound``: the cheapest candidate is unchanged.
+    """
+    epsilon, d_safe, step, steps = params[0], params[1], params[2], int(params[3])
+    w_b, w_v, w_u, w_jump, reach = params[9], params[10], params[11], params[12], params[13]
+    n = lengths.shape[0]
+    speed = np.hypot(v_d[0], v_d[1])
+    remaining = np.hypot(B[0] - p_d[0], B[1] - p_d[1])
+    ux = v_d[0] / speed if speed > 0.0 else 0.0
+    uy = v_d[1] / speed if speed > 0.0 else 0.0
+    cost = w_u * (a * a + c * c)
+    if started:
+        for j in range(n):
+            cost += w_jump * (dq[j] - prev_dq[j]) ** 2
+    cth, sth, cw, sw = W[0], W[1], W[2], W[3]
+    theta = 0.0
+    omega = 0.0
+    for k in range(n):
+        theta += q[k]
+        omega += dq[k]
+        cth[k], sth[k] = np.cos(theta), np.sin(theta)
+        cw[k], sw[k] = np.cos(step * omega), np.sin(step * omega)
+    lowest = np.inf
+    P[0, 0] = 0.0
+    P[0, 1] = 0.0
+    for i in range(1, steps + 1):
+        if cost > bound:
+            return cost
+        for k in range(n):
+            ck = cth[k] * cw[k] - sth[k] * sw[k]
+            sth[k] = sth[k] * cw[k] + cth[k] * sw[k]
+            cth[k] = ck
+            P[k + 1, 0] = P[k, 0] + lengths[k] * cth[k]
+            P[k + 1, 1] = P[k, 1] + lengths[k] * sth[k]
+        shift = min(i * step * speed, remaining)
+        ex = P[n, 0] - (p_d[0] + shift * ux)
+        ey = P[n, 1] - (p_d[1] + shift * uy)
+        cost += ex * ex + ey * ey
+        if w_v > 0.0:
+            cost += w_v * _look(P, reach)
+        if known:
+            H = _clearance(P, center[0], center[1], radius)
+            lowest = min(lowest, H)
+            if H < d_safe:
+                cost += w_b * (d_safe - H) ** 2
+    if lowest < epsilon:
+        cost += 1e6 * (1.0 + epsilon - lowest)
+    return cost
+
+
+PARAMS = ("epsilon", "d_safe", "step", "steps", "delta_a", "unused", "delta_c", "a_max",
+          "c_max", "w_barrier", "w_look", "w_effort", "w_jump", "look_reach", "side")
+"""Order of the entries of the kernel's parameter vector (side: 0 free, 1 base, 2 away)."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _frame(q, lengths, p_d, v_d, Kp, gradient, P, J, Jp, r, z, g):  # pragma: no cover
+    """Fill P, J, J# (damped 2x2 Gram inverse), r = v_d + Kp (p_d - p) and the direction z."""
+    n = lengths.shape[0]
+    _points(q, q, 0.0, lengths, P)
+    for j in range(n):
+        J[0, j] = -(P[n, 1] - P[j, 1])
+        J[1, j] = P[n, 0] - P[j, 0]
+    a = 0.0
+    b = 0.0
+    d = 0.0
+    for j in range(n):
+        a += J[0, j] * J[0, j]
+        b += J[0, j] * J[1, j]
+        d += J[1, j] * J[1, j]
+    damping = 1e-4
+    ga, gd = a + damping, d + damping
+    det = ga * gd - b * b
+    i00, i01, i11 = gd / det, -b / det, ga / det
+    for j in range(n):
+        Jp[j, 0] = J[0, j] * i00 + J[1, j] * i01
+        Jp[j, 1] = J[0, j] * i01 + J[1, j] * i11
+    ex, ey = p_d[0] - P[n, 0], p_d[1] - P[n, 1]
+    r[0] = v_d[0] + Kp[0, 0] * ex + Kp[0, 1] * ey
+    r[1] = v_d[1] + Kp[1, 0] * ex + Kp[1, 1] * ey
+    if n == 3:
+        z[0] = J[0, 1] * J[1, 2] - J[0, 2] * J[1, 1]
+        z[1] = J[0, 2] * J[1, 0] - J[0, 0] * J[1, 2]
+        z[2] = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+    else:
+        g[:] = gradient
+        if np.sqrt(np.sum(g * g)) == 0.0:
+            g[n - 1] = 1.0
+        x0 = 0.0
+        x1 = 0.0
+        for j in range(n):
+            x0 += J[0, j] * g[j]
+            x1 += J[1, j] * g[j]
+        for j in range(n):
+            z[j] = g[j] - (Jp[j, 0] * x0 + Jp[j, 1] * x1)
+    norm = np.sqrt(np.sum(z * z))
+    for j in range(n):
+        z[j] = z[j] / norm if norm > 1e-12 else 0.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, gradient,
+                      prev_dq, state, dq_max, params):  # pragma: no cover
+    """Choose every episode's command; returns (dq, state, cost, mode)."""
+    m, n = q.shape
+    delta = params[4:7]
+    a_max, c_max, side = params[7], params[8], params[14]
+    out = np.zeros((m, n))
+    new_state = np.zeros((m, 3))
+    best_cost = np.full(m, np.inf)
+    mode = np.zeros(m, dtype=np.bool_)
+    P = np.empty((n + 1, 2))
+    Jp = np.empty((n, 2))
+    r = np.empty(2)
+    z = np.empty(n)
+    dq = np.empty(n)
+    W = np.empty((4, n))
+    J = np.empty((2, n))
+    g = np.empty(n)
+    for i in range(m):
+        _frame(q[i], lengths, p_d[i], v_d[i], Kp, gradient[i], P, J, Jp, r, z, g)
+        low, high = -a_max, a_max
+        if side == 1.0:      # "base": only towards the base's side of the path
+            low = 0.0
+        elif side == 2.0 and known[i]:   # "away": away from the estimated centre
+            offset = (center[i, 0] - B[0]) * u_perp[0] + (center[i, 1] - B[1]) * u_perp[1]
+            if offset > 0.0:
+                high = 0.0
+            else:
+                low = 0.0
+        for kk in range(25):   # the grid around the previous choice: steps 0, +-1, +-4
+            k = (kk + 12) % 25    # the previous choice first: a tight bound early
+            a = state[i, 0] + _GRID[k // 5] * delta[0]
+            c = state[i, 2] + _GRID[k % 5] * delta[2]
+            a = min(max(a, low), high)
+            c = min(max(c, -c_max), c_max)
+            candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, dq)
+            cost = rollout_cost(q[i], dq, lengths, p_d[i], v_d[i], B, center[i], radius[i],
+                                known[i], prev_dq[i], state[i, 1] > 0.0, a, c, params, P,
+                                W, best_cost[i])
+            if cost < best_cost[i]:
+                best_cost[i] = cost
+                out[i] = dq
+                new_state[i, 0], new_state[i, 1], new_state[i, 2] = a, 1.0, c
+        mode[i] = new_state[i, 0] != 0.0
+    return out, new_state, best_cost, mode
+
+
+def path_normal(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Return the unit normal of the path A -> B pointing to the base's side (the origin)."""
+    u = (B - A) / np.hypot(*(B - A))
+    normal = np.array([-u[1], u[0]])
+    return normal if normal @ (-A) >= 0.0 else -normal

@@ -1,0 +1,115 @@
+"""The predictive and NEO laws in the simulators: batched = one-episode, side selection."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from obstacle_test_specs import write_small
+
+from armkit.control.avoidance import AvoidanceController
+from armkit.kinds.obstacle_avoidance import read_scenario
+from armkit.sim.avoidance import METRICS, Obstacles, simulate_batch, simulate_episode
+from armkit.sim.avoidance.metrics import COLLISION, SUCCESS
+from armkit.spec import load_spec
+
+NEW = """
+[[controllers]]
+name = "predictive"
+
+[[controllers]]
+name = "predictive"
+label = "predictive-look"
+side = "free"
+look = 1.0
+
+[[controllers]]
+name = "neo"
+manipulability = 0.05
+
+[simulate]"""
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """Read the small test spec with the new schemes (and variants) only."""
+    path = write_small(tmp_path_factory.mktemp("spec") / "new.toml")
+    text = path.read_text()
+    head, tail = text.split("[[controllers]]", 1)
+    path.write_text(head + NEW + tail.split("[simulate]", 1)[1])
+    return read_scenario(load_spec(path))
+
+
+@pytest.fixture(scope="module")
+def builtin():
+    """Read the built-in ex1."""
+    return read_scenario(load_spec("exam-2020-09-11/ex1"))
+
+
+@pytest.mark.slow
+def test_new_schemes_batched_and_one_episode_give_identical_metrics(small):
+    """Every new scheme gives the same bits batched and one episode at a time."""
+    assert [c.name for c in small.controllers] == ["predictive", "predictive-look", "neo"]
+    episodes = np.array([0, 2, 5])
+    # obstacles on, beyond and below the short path (in play for every law)
+    near = Obstacles(np.array([[1.2, 1.45], [0.9, 1.75], [0.7, 1.2]]),
+                     np.array([0.2, 0.2, 0.12]), np.zeros(3, bool))
+    for controller in small.controllers:
+        batch = simulate_batch(small, controller, episodes, near)
+        assert np.all(batch.sensed)
+        for i, episode in enumerate(episodes):
+            one = Obstacles(near.center[i:i + 1], near.radius[i:i + 1], near.excluded[i:i + 1])
+            single = simulate_episode(small, controller, int(episode), one)[0]
+            for name in METRICS:
+                np.testing.assert_array_equal(getattr(single, name)[0],
+                                              getattr(batch, name)[i], err_msg=name)
+        assert np.all(batch.max_dq[np.isfinite(batch.max_dq)] <= max(small.dq_max) + 1e-12)
+
+
+def test_defaults_compare_every_scheme(tmp_path):
+    """Without [[controllers]] a spec compares the exam's law with every scheme."""
+    path = write_small(tmp_path / "bare.toml")
+    text = path.read_text()
+    head, tail = text.split("[[controllers]]", 1)
+    path.write_text(head + "[simulate]" + tail.split("[simulate]", 1)[1])
+    names = [c.name for c in read_scenario(load_spec(path)).controllers]
+    assert names == ["switching", "task-priority", "cbf-qp", "predictive", "neo"]
+
+
+def obstacle(center, radius):
+    """One obstacle override."""
+    return Obstacles(np.array([center]), np.array([radius]), np.array([False]))
+
+
+@pytest.mark.slow
+def test_side_selection_changes_only_episodes_with_an_obstacle_to_pass(builtin):
+    """Passing on the far side wraps the links; side = "base" changes only such episodes."""
+    base = replace(builtin.controller("predictive"), side="base")
+    free = replace(base, side="free", label="free")
+    # episode 34: an obstacle just below the path, between it and the base; the free law
+    # lifts the end effector away from the base and the links, following, wrap around it
+    a = simulate_episode(builtin, base, 34)[0]
+    b = simulate_episode(builtin, free, 34)[0]
+    assert a.status[0] == SUCCESS and b.status[0] == COLLISION
+    assert not b.blind_near[0]      # it was seen: the choice of side, not the sensor
+    # an obstacle the sensor never sees (behind the base): the same outcome (the free
+    # law's sideways offset drifts with the rollouts' model error and it arrives later)
+    unseen = obstacle((-0.3, -2.6), 0.2)
+    a = simulate_episode(builtin, base, 0, unseen)[0]
+    b = simulate_episode(builtin, free, 0, unseen)[0]
+    assert not a.sensed[0] and not b.sensed[0]
+    assert a.status[0] == b.status[0] == SUCCESS
+    assert a.path_error_max[0] < 1e-3 and a.end_time[0] <= builtin.task.duration
+
+
+def test_predictive_needs_the_arm_state():
+    """compute_command refuses the model-based laws without a Context."""
+    from armkit.control.avoidance import compute_command
+    from armkit.errors import ModelError
+    from armkit.world.clearance import link_clearances
+    from armkit.world.kinematics import chain_points, end_effector_jacobian
+
+    P = chain_points(np.array([[0.3, -0.5, 0.4]]), np.ones(3))
+    links = link_clearances(P, np.array([[5.0, 5.0]]), 0.2)
+    with pytest.raises(ModelError, match="Context"):
+        compute_command(AvoidanceController("predictive"), end_effector_jacobian(P),
+                        P[:, -1], P[:, -1], np.zeros((1, 2)), links, 2.0)
