@@ -34,7 +34,7 @@ def test_builtin_spec_validates():
 
 @pytest.mark.slow
 def test_quick_solve_of_a_small_spec(tmp_path):
-    """A quick solve writes every result name, the stated references and five figures."""
+    """A quick solve writes every result name, the stated references and six figures."""
     spec_path = write_small(tmp_path / "small.toml", **{
         "[sweep]": "[reference]\ntracks_exactly_when_far = true\nmay_get_stuck = true\n\n[sweep]"})
     assert solve_command([str(spec_path)], output=str(tmp_path / "out"), quick=True) == 0
@@ -50,7 +50,13 @@ def test_quick_solve_of_a_small_spec(tmp_path):
     assert set(references) == {"tracks_exactly_when_far", "may_get_stuck"}
     assert references["tracks_exactly_when_far"]["agrees"]
     figures = sorted((tmp_path / "out" / "figures").iterdir())
-    assert len(figures) == 5 and any(f.suffix == ".gif" for f in figures)
+    assert len(figures) == 6 and any(f.suffix == ".gif" for f in figures)
+    assert any(f.name == "small_failures.png" for f in figures)   # typical failures
+    ranking = results["ranking"]
+    assert [r["rank"] for r in ranking] == [1, 2, 3, 4]
+    assert all(r["success_ci"][0] <= r["success"] <= r["success_ci"][1] for r in ranking)
+    assert set(results["failure_modes"]) == {"switching", "switching-points", "task-priority",
+                                             "cbf-qp"}
     assert all(f.stat().st_size > 1000 for f in figures)
 
 
