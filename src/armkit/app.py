@@ -19,12 +19,14 @@
 
 Exit status: 0 when every problem was solved; 2 when a problem failed on
 its input (an ``ArmkitError``); 1 when one failed internally (that wins over 2).
-For safety an existing DIR is replaced only when it is empty or an earlier armkit output
-(it holds ``results.json``), and never when it is the current directory or one above it.
+For safety an existing DIR is replaced only when it is empty or holds exactly what an
+earlier armkit run wrote (its ``.armkit-manifest.json``, see :mod:`armkit.outdir`), and
+never when it is the current directory or one above it.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -45,13 +47,17 @@ from armkit.errors import (
     SpecError,
 )
 from armkit.kinds import Kind, SolveContext, get_kind
+from armkit.outdir import (
+    OutputDirectoryError,
+    check_target,
+    make_staging,
+    move_into_place,
+    os_error_text,
+    write_manifest,
+)
 from armkit.results import Figure, ProblemResult
 from armkit.spec import DEFAULT_SET, Spec, builtin_sets, load_spec, resolve_builtin
 from armkit.version import __version__
-
-
-class OutputDirectoryError(ArmkitError, ValueError):
-    """The output directory cannot be (re)placed safely."""
 
 
 def resolve_specs(names: Sequence[str]) -> list[str | Path]:
@@ -181,6 +187,24 @@ def _bad_input_lines(exc: SpecError | ModelError, source: str) -> tuple[str, str
     return f"{type(exc).__name__}: {message}", f"error: {source}: {message}"
 
 
+_WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EFBIG}
+
+
+def _internal_failure(exc: Exception, source: str) -> tuple[int, str, str]:
+    if os.environ.get("ARMKIT_DEBUG"):
+        traceback.print_exc()
+    text = f"internal failure: {type(exc).__name__}: {' '.join(str(exc).split())}"
+    return EXIT_INTERNAL, text, f"error: {source}: {text}"
+
+
+def _os_failure(exc: OSError, source: str) -> tuple[int, str, str]:
+    """Classify an OSError: a full disk or a read-only device is the user's, not a bug."""
+    if exc.errno not in _WRITE_ERRNOS:
+        return _internal_failure(exc, source)
+    text = f"cannot write the output ({os_error_text(exc)})"
+    return EXIT_BAD_INPUT, text, f"error: {source}: {text}"
+
+
 def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
                    progress=None) -> Outcome:
     """Solve a read spec with ``work`` as its output directory; never raises an ``Exception``.
@@ -216,12 +240,10 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
     except ArmkitError as exc:
         code, text = EXIT_BAD_INPUT, f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         line = f"error: {spec.source}: {text}"
+    except OSError as exc:  # the output folder's device, or a bug
+        code, text, line = _os_failure(exc, spec.source)
     except Exception as exc:  # a bug in a kind: report it, keep the other problems
-        if os.environ.get("ARMKIT_DEBUG"):
-            traceback.print_exc()
-        code = EXIT_INTERNAL
-        text = f"internal failure: {type(exc).__name__}: {' '.join(str(exc).split())}"
-        line = f"error: {spec.source}: {text}"
+        code, text, line = _internal_failure(exc, spec.source)
     shutil.rmtree(work, ignore_errors=True)
     return Outcome(_failed_result(spec, pid, text), time.perf_counter() - start, code, line)
 
@@ -247,46 +269,6 @@ def merge_work(result: ProblemResult, work: Path, staging: Path) -> ProblemResul
     return replace(result, figures=[
         replace(f, path=renamed.get(Path(f.path).as_posix(), f.path))
         if isinstance(f, Figure) else f for f in result.figures])
-
-
-# -------------------------------------------------------------------------------------------
-# the output directory
-# -------------------------------------------------------------------------------------------
-def check_target(target: Path) -> None:
-    """Raise :class:`OutputDirectoryError` unless ``target`` may be (re)placed."""
-    resolved = target.resolve()
-    cwd = Path.cwd().resolve()
-    if resolved == cwd or resolved in cwd.parents:
-        raise OutputDirectoryError(f"{target}: refusing to replace the current directory "
-                                   "or one above it (choose another -o DIR)")
-    if target.is_symlink() or (target.exists() and not target.is_dir()):
-        raise OutputDirectoryError(f"{target}: exists and is not a directory (choose another "
-                                   "-o DIR or remove it)")
-    if target.is_dir() and any(target.iterdir()) and not (target / "results.json").is_file():
-        raise OutputDirectoryError(f"{target}: exists, is not empty and is not an armkit "
-                                   "output (no results.json): refusing to replace it")
-
-
-def move_into_place(staging: Path, target: Path) -> None:
-    """Replace ``target`` by ``staging`` with renames (the old one is kept until done)."""
-    backup = None
-    if target.exists():
-        backup = target.parent / f".armkit-old-{os.getpid()}-{time.monotonic_ns()}"
-        os.rename(target, backup)
-    try:
-        os.rename(staging, target)
-    except OSError:
-        if backup is not None:
-            os.rename(backup, target)
-        raise
-    if backup is not None:
-        shutil.rmtree(backup, ignore_errors=True)
-
-
-def _umask_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o777 & ~mask
 
 
 def results_payload(results: Sequence[ProblemResult], meta=None) -> dict[str, Any]:
@@ -324,6 +306,19 @@ def write_results(results: list[ProblemResult], directory: Path, meta=None) -> N
     render.write_reports(results, directory, meta)
 
 
+def _finish_output(staging: Path, target: Path, results: list[ProblemResult], meta) -> None:
+    """Write the reports and the manifest into ``staging``, then move it onto ``target``."""
+    try:
+        shutil.rmtree(staging / ".work", ignore_errors=True)
+        (staging / "figures").mkdir(exist_ok=True)
+        write_results(results, staging, meta)
+        write_manifest(staging, __version__)
+    except OSError as exc:
+        raise OutputDirectoryError(f"{target}: cannot write the output ({os_error_text(exc)}); "
+                                   "the previous one is unchanged") from None
+    move_into_place(staging, target)
+
+
 def report_meta(names: Sequence[str], specs: Sequence[Spec], quick: bool, durations: dict):
     """Return the report header for what was asked: a built-in set, one spec, or several."""
     from armkit.report.document import ReportMeta, meta_for_set
@@ -350,12 +345,10 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
         return EXIT_BAD_INPUT
     specs = [r.spec for r in reads]
     target = Path(output)
-    check_target(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".armkit-staging-", dir=target.parent))
+    check_target(target, [s.path for s in specs if s.path is not None])
+    staging = make_staging(target)
     outcomes: list[Outcome] = []
     try:
-        os.chmod(staging, _umask_mode())
         taken: set[str] = set()
         with ProgressDisplay(len(specs)) as display:
             for read in reads:
@@ -367,12 +360,9 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
                     outcome = replace(outcome, result=merge_work(outcome.result, work, staging))
                 display.finish(outcome.result, outcome.seconds)
                 outcomes.append(outcome)
-        shutil.rmtree(staging / ".work", ignore_errors=True)
-        (staging / "figures").mkdir(exist_ok=True)
-        results = [o.result for o in outcomes]
-        durations = {o.result.id: o.seconds for o in outcomes}
-        write_results(results, staging, report_meta(names, specs, quick, durations))
-        move_into_place(staging, target)
+        _finish_output(staging, target, [o.result for o in outcomes],
+                       report_meta(names, specs, quick, {o.result.id: o.seconds
+                                                         for o in outcomes}))
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)

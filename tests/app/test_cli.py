@@ -15,6 +15,7 @@ import pytest
 import armkit.app
 import armkit.cli as cli
 from armkit.cli import main
+from armkit.outdir import write_manifest
 
 GOOD = ('armkit = 1\nkind = "dynamics"\ntitle = "one link"\n'
         '[[robot.planar]]\njoint = "R"\nlength = 1.0\nmass = 1.0\n')
@@ -193,6 +194,7 @@ def test_interrupted_solve_leaves_no_half_written_output(interrupting_kind, tmp_
     if existing:  # an earlier armkit output stays exactly as it was
         (tmp_path / "OUT").mkdir()
         (tmp_path / "OUT" / "results.json").write_text('{"old": true}\n', encoding="utf-8")
+        write_manifest(tmp_path / "OUT", "0.2.0")
     before = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
     status, _, err = run(["solve", "a.toml", "-o", "OUT"])
     assert status == 130 and err.splitlines()[-1] == "error: interrupted"

@@ -23,7 +23,8 @@ def _solve(*args):
 def test_solve_writes_the_whole_output(fake_kind, spec_dir, tmp_path, capsys):
     out = tmp_path / "out"
     assert _solve(spec_dir / "a.toml", spec_dir / "b.toml", "-o", out) == 0
-    assert _entries(out) == ["figures", "index.html", "report.md", "results.json"]
+    assert _entries(out) == [".armkit-manifest.json", "figures", "index.html", "report.md",
+                             "results.json"]
     assert _entries(out / "figures") == ["a_disc.svg", "b_disc.svg"]
     payload = json.loads((out / "results.json").read_text())
     assert [p["id"] for p in payload["problems"]] == ["a", "b"]
@@ -91,7 +92,6 @@ def test_existing_dir_is_replaced_only_when_the_new_output_is_complete(
         fake_kind, spec_dir, tmp_path, monkeypatch):
     out = tmp_path / "out"
     assert _solve(spec_dir / "a.toml", "-o", out) == 0
-    (out / "marker.txt").write_text("from the first run")
     before = (out / "results.json").read_text()
 
     def broken(*args, **kwargs):
@@ -99,7 +99,6 @@ def test_existing_dir_is_replaced_only_when_the_new_output_is_complete(
 
     monkeypatch.setattr(render, "write_reports", broken)
     assert _solve(spec_dir / "b.toml", "-o", out) == 1
-    assert (out / "marker.txt").read_text() == "from the first run"  # untouched
     assert (out / "results.json").read_text() == before
     assert _entries(tmp_path) == ["out", "specs"]  # the staging directory is gone
     monkeypatch.undo()
@@ -108,9 +107,7 @@ def test_existing_dir_is_replaced_only_when_the_new_output_is_complete(
 def test_success_replaces_the_old_output_entirely(fake_kind, spec_dir, tmp_path):
     out = tmp_path / "out"
     assert _solve(spec_dir / "a.toml", "-o", out) == 0
-    (out / "stale.txt").write_text("old")
     assert _solve(spec_dir / "b.toml", "-o", out) == 0
-    assert "stale.txt" not in _entries(out)
     assert _entries(out / "figures") == ["b_disc.svg"]
     assert _entries(tmp_path) == ["out", "specs"]
 
@@ -147,7 +144,7 @@ def test_refuses_to_replace_what_is_not_an_armkit_output(fake_kind, spec_dir, tm
         out.mkdir()
         (out / "thesis.tex").write_text("precious")
     assert _solve(spec_dir / "a.toml", "-o", out) == 2
-    expected = "is not a directory" if kind == "file" else "refusing to replace it"
+    expected = "is a file, not a folder" if kind == "file" else "refusing to replace it"
     assert expected in capsys.readouterr().err
     assert (out.read_text() if kind == "file" else (out / "thesis.tex").read_text()) in (
         "my notes", "precious")
