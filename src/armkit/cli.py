@@ -85,8 +85,15 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--store", default="armkit-sweep.sqlite", metavar="FILE",
                        help="SQLite file for the results (default: armkit-sweep.sqlite)")
     sweep.add_argument("--resume", action="store_true", help="compute only what is missing")
+    sweep.add_argument("--overwrite", action="store_true",
+                       help="delete this sweep's stored rows and compute them again")
     sweep.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="worker processes (default: the CPU count)")
+                       help="worker processes (default: the CPU count; at most that "
+                       "unless --force)")
+    sweep.add_argument("--force", action="store_true",
+                       help="allow more --workers than CPUs")
+    sweep.add_argument("--allow-long", action="store_true",
+                       help="run a sweep whose work estimate is over the limit")
     sweep.add_argument("--quick", action="store_true",
                        help="the spec's short sweep (quick_episodes)")
 

@@ -8,6 +8,7 @@ and reported by :mod:`armkit.cli`).
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import Any, Mapping
 
@@ -47,6 +48,20 @@ def _progress_factory(console):
     return progress, start
 
 
+def _check_workers(workers: int | None, force: bool) -> None:
+    cpus = os.cpu_count() or 1
+    if workers is None:
+        return
+    if workers < 1:
+        raise SpecError(f"--workers must be at least 1, got {workers}")
+    if workers > cpus and not force:
+        raise SpecError(f"--workers {workers} is more than the {cpus} CPUs of this machine "
+                        "(each worker holds its own copy of the simulation; add --force to "
+                        "run them anyway)")
+    if workers > 256:
+        raise SpecError(f"--workers must be at most 256, got {workers}")
+
+
 def sweep_command(args: Any) -> int:
     """Run ``armkit sweep`` with the parsed ``args``; return the exit status."""
     from rich.console import Console
@@ -54,8 +69,10 @@ def sweep_command(args: Any) -> int:
 
     if args.episodes is not None and not 1 <= args.episodes <= MAX_EPISODES:
         raise SpecError(f"--episodes must be between 1 and {MAX_EPISODES}, got {args.episodes}")
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        raise SpecError(f"--workers must be between 1 and 256, got {args.workers}")
+    _check_workers(args.workers, getattr(args, "force", False))
+    if args.resume and getattr(args, "overwrite", False):
+        raise SpecError("--resume and --overwrite exclude each other (keep the stored rows, "
+                        "or delete them)")
     if args.scheduler and args.engine != "dask":
         raise SpecError("--scheduler needs --engine dask")
     spec = load_spec(args.spec)
@@ -67,7 +84,8 @@ def sweep_command(args: Any) -> int:
     try:
         report = run_sweep(scenario, store, episodes=episodes, source=spec.source,
                            engine=args.engine, workers=args.workers, scheduler=args.scheduler,
-                           resume=args.resume, progress=start)
+                           resume=args.resume, overwrite=getattr(args, "overwrite", False),
+                           progress=start)
     finally:
         progress.stop()
         store.close()

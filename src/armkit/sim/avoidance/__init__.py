@@ -50,13 +50,13 @@ from armkit.sim.avoidance.scenario import (
     sample_obstacles,
     start_configuration,
 )
-from armkit.sim.avoidance.store import StoreError, SweepStore, sweep_id
+from armkit.sim.avoidance.store import StoreBusyError, StoreError, SweepStore, sweep_id
 from armkit.sim.avoidance.sweep import SweepError, SweepReport, run_sweep
 
 __all__ = [
     "MAX_EPISODES", "MAX_QUICK_EPISODES", "MAX_SOLVE_EPISODES", "METRICS", "STATUS_NAMES",
     "TABLE_COLUMNS", "EpisodeMetrics", "ObstacleSpace", "Obstacles", "Scenario", "StoreError",
-    "SweepError", "SweepReport", "SweepStore", "Task", "Trajectory", "aggregate",
+    "StoreBusyError", "SweepError", "SweepReport", "SweepStore", "Task", "Trajectory", "aggregate",
     "empty_metrics", "format_table", "representative_obstacle", "run_sweep", "sample_obstacles",
     "simulate_batch", "simulate_episode", "start_configuration", "sweep_id",
 ]

@@ -6,6 +6,21 @@ and re-running a chunk can never duplicate a row. A sweep is identified by a has
 its scenario (robot, task, obstacle distribution, sensor, controllers, simulation
 settings and seed): the same spec and seed resume into the same rows, and a changed
 spec starts a new sweep in the same file.
+
+Safety
+------
+- The file is armkit's when its ``PRAGMA application_id`` is :data:`APPLICATION_ID`
+  (or it is empty, or an armkit store from before the id: exactly the tables ``sweeps``
+  and ``episodes``). Any other SQLite file, and any file that is not SQLite, is refused
+  *before anything is written to it* (no table added, journal mode unchanged).
+- The schema is versioned by ``PRAGMA user_version`` (:data:`SCHEMA_VERSION`); a store
+  written by a newer armkit is refused.
+- One writer at a time: :meth:`SweepStore.writer` holds an exclusive ``flock`` on
+  ``FILE.lock`` for the whole run (released by the kernel when the process dies, even by
+  SIGKILL) and records the run in the ``runs`` table; a second writer is refused with
+  the first one's process id.
+- Committed rows are never deleted, except by :meth:`SweepStore.delete` under the writer
+  lock (``armkit sweep --overwrite``).
 """
 
 from __future__ import annotations
@@ -13,9 +28,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
+import socket
 import sqlite3
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -25,10 +43,17 @@ from armkit.sim.avoidance.scenario import Scenario
 
 COLUMNS = ("cx", "cy", "radius") + METRICS
 _INTEGER = {"status", "switches", "blind_near", "sensed"}
+APPLICATION_ID = 0x41524B53  # "ARKS": armkit sweep store
+SCHEMA_VERSION = 2  # 1: sweeps + episodes (armkit 0.2, no id); 2: + runs, ids
+_SQLITE_MAGIC = b"SQLite format 3\x00"
 
 
 class StoreError(ArmkitError, OSError):
     """The store file cannot be opened or is not an armkit sweep store."""
+
+
+class StoreBusyError(StoreError):
+    """Another process is writing the store."""
 
 
 def sweep_id(scenario: Scenario) -> str:
@@ -40,6 +65,52 @@ def sweep_id(scenario: Scenario) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def _schema_sql() -> str:
+    columns = ", ".join(f"{c} {'INTEGER' if c in _INTEGER else 'REAL'}" for c in COLUMNS)
+    return f"""
+        CREATE TABLE IF NOT EXISTS sweeps (
+            sweep TEXT PRIMARY KEY, source TEXT, seed INTEGER, created TEXT,
+            config TEXT);
+        CREATE TABLE IF NOT EXISTS episodes (
+            sweep TEXT NOT NULL, episode INTEGER NOT NULL, controller TEXT NOT NULL,
+            {columns},
+            PRIMARY KEY (sweep, episode, controller)) WITHOUT ROWID;
+        CREATE TABLE IF NOT EXISTS runs (
+            run INTEGER PRIMARY KEY, sweep TEXT, pid INTEGER, host TEXT, started TEXT,
+            finished TEXT, episodes INTEGER, status TEXT);
+        PRAGMA application_id = {APPLICATION_ID};
+        PRAGMA user_version = {SCHEMA_VERSION};
+    """
+
+
+def _foreign_reason(path: Path) -> str | None:
+    """Return why the existing file ``path`` is not an armkit store, or None; read only."""
+    with open(path, "rb") as handle:
+        magic = handle.read(len(_SQLITE_MAGIC))
+    if not magic:
+        return None  # an empty file: a new store
+    if magic != _SQLITE_MAGIC:
+        return "is not an SQLite database"
+    connection = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=10.0)
+    try:
+        app_id = connection.execute("PRAGMA application_id").fetchone()[0]
+        version = connection.execute("PRAGMA user_version").fetchone()[0]
+        tables = sorted(r[0] for r in connection.execute(
+            "SELECT name FROM sqlite_master WHERE type = 'table'"))
+    finally:
+        connection.close()
+    if app_id == APPLICATION_ID:
+        if version > SCHEMA_VERSION:
+            return (f"was written by a newer armkit (store schema {version}, this armkit "
+                    f"reads up to {SCHEMA_VERSION})")
+        return None
+    if app_id == 0 and version == 0 and tables in ([], ["episodes", "sweeps"]):
+        return None  # empty, or an armkit 0.2 store
+    shown = ", ".join(tables[:5]) + (", ..." if len(tables) > 5 else "") or "none"
+    return (f"is another program's SQLite database (application_id {app_id}, tables: "
+            f"{shown})")
+
+
 class SweepStore:
     """An open store file.
 
@@ -48,31 +119,41 @@ class SweepStore:
     path : str or Path
         The SQLite file (created if missing).
     timeout : float
-        Seconds to wait for a lock held by another process.
+        Seconds to wait for SQLite's lock of one transaction held by another process.
+
+    Raises
+    ------
+    StoreError
+        The file is not an armkit store (nothing is written to it), or cannot be opened.
     """
 
     def __init__(self, path: str | Path, timeout: float = 60.0):
         self.path = Path(path)
+        self._lock: int | None = None
         try:
+            if self.path.is_dir():
+                raise StoreError(f"{self.path}: is a folder (expected a sweep store file)")
+            reason = _foreign_reason(self.path) if self.path.exists() else None
+            if reason:
+                raise StoreError(f"{self.path}: {reason}: refusing to use it as a sweep "
+                                 "store (choose another --store)")
             self.connection = sqlite3.connect(str(self.path), timeout=timeout,
                                               isolation_level=None)
+        except (sqlite3.DatabaseError, OSError) as exc:
+            if isinstance(exc, StoreError):
+                raise
+            raise StoreError(f"{self.path}: cannot use as a sweep store ({exc})") from None
+        try:
             self.connection.execute("PRAGMA journal_mode=WAL")
             self.connection.execute("PRAGMA synchronous=FULL")
-            columns = ", ".join(f"{c} {'INTEGER' if c in _INTEGER else 'REAL'}" for c in COLUMNS)
-            self.connection.executescript(f"""
-                CREATE TABLE IF NOT EXISTS sweeps (
-                    sweep TEXT PRIMARY KEY, source TEXT, seed INTEGER, created TEXT,
-                    config TEXT);
-                CREATE TABLE IF NOT EXISTS episodes (
-                    sweep TEXT NOT NULL, episode INTEGER NOT NULL, controller TEXT NOT NULL,
-                    {columns},
-                    PRIMARY KEY (sweep, episode, controller)) WITHOUT ROWID;
-            """)
+            self.connection.executescript("BEGIN IMMEDIATE;" + _schema_sql() + "COMMIT;")
         except sqlite3.DatabaseError as exc:
+            self.connection.close()
             raise StoreError(f"{self.path}: cannot use as a sweep store ({exc})") from None
 
     def close(self) -> None:
-        """Close the connection."""
+        """Close the connection (and release the writer lock if held)."""
+        self._release()
         self.connection.close()
 
     def __enter__(self) -> "SweepStore":
@@ -80,6 +161,63 @@ class SweepStore:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+    # -- the writer lock ---------------------------------------------------------------------
+    @property
+    def lock_path(self) -> Path:
+        """The lock file beside the store."""
+        return self.path.with_name(self.path.name + ".lock")
+
+    def _release(self) -> None:
+        if self._lock is not None:
+            os.close(self._lock)  # closing the descriptor drops the flock
+            self._lock = None
+
+    @contextmanager
+    def writer(self, sweep: str, episodes: int) -> Iterator[int]:
+        """Hold the store's writer lock for a run of ``sweep``; yield the run's id.
+
+        Raises
+        ------
+        StoreBusyError
+            Another process holds the lock (the message names its process id).
+        """
+        import fcntl
+
+        descriptor = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(descriptor, 200, 0).decode("utf-8", "replace").strip()
+            os.close(descriptor)
+            raise StoreBusyError(
+                f"{self.path}: another armkit sweep is writing this store "
+                f"({holder or 'process unknown'}); wait for it to finish or use another "
+                "--store") from None
+        os.ftruncate(descriptor, 0)
+        os.pwrite(descriptor, f"pid {os.getpid()} on {socket.gethostname()}".encode(), 0)
+        self._lock = descriptor
+        with self.connection:
+            self.connection.execute("BEGIN IMMEDIATE")
+            self.connection.execute(  # runs left 'running' by a killed process
+                "UPDATE runs SET status = 'interrupted' WHERE status = 'running'")
+            run = self.connection.execute(
+                "INSERT INTO runs (sweep, pid, host, started, episodes, status) "
+                "VALUES (?, ?, ?, datetime('now'), ?, 'running')",
+                (sweep, os.getpid(), socket.gethostname(), episodes)).lastrowid
+        status = "interrupted"
+        try:
+            yield int(run or 0)
+            status = "finished"
+        finally:
+            try:
+                with self.connection:
+                    self.connection.execute("BEGIN IMMEDIATE")
+                    self.connection.execute(
+                        "UPDATE runs SET status = ?, finished = datetime('now') WHERE run = ?",
+                        (status, run))
+            finally:
+                self._release()
 
     # -- sweeps ------------------------------------------------------------------------------
     def register(self, sweep: str, scenario: Scenario, source: str) -> None:
@@ -92,11 +230,25 @@ class SweepStore:
                 (sweep, source, scenario.seed, config))
 
     def delete(self, sweep: str) -> int:
-        """Delete every episode row of ``sweep``; return how many there were."""
+        """Delete every episode row of ``sweep`` (only under :meth:`writer`); return how many.
+
+        Raises
+        ------
+        StoreError
+            The writer lock is not held.
+        """
+        if self._lock is None:
+            raise StoreError(f"{self.path}: rows may be deleted only by the store's writer")
         with self.connection:
             self.connection.execute("BEGIN IMMEDIATE")
             cursor = self.connection.execute("DELETE FROM episodes WHERE sweep = ?", (sweep,))
         return cursor.rowcount
+
+    def runs(self) -> list[tuple]:
+        """Return the recorded runs: (run, sweep, pid, started, finished, episodes, status)."""
+        return self.connection.execute(
+            "SELECT run, sweep, pid, started, finished, episodes, status FROM runs "
+            "ORDER BY run").fetchall()
 
     # -- rows --------------------------------------------------------------------------------
     def done(self, sweep: str, controller: str, limit: int) -> np.ndarray:

@@ -158,7 +158,7 @@ class SweepReport:
 
 def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: str = "",
               engine: Engine = "local", workers: int | None = None,
-              scheduler: str | None = None, resume: bool = False,
+              scheduler: str | None = None, resume: bool = False, overwrite: bool = False,
               chunk_size: int | None = None, processes: bool = True,
               progress: Callable[[int], Progress] | None = None) -> SweepReport:
     """Run (or resume) a sweep of ``episodes`` episodes for every controller.
@@ -175,8 +175,11 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
     scheduler : str, optional
         Address of an existing Dask scheduler (engine ``dask``).
     resume : bool
-        Keep the rows already stored and compute only the missing ones; otherwise the
-        sweep's rows are deleted first.
+        Keep the rows already stored and compute only the missing ones.
+    overwrite : bool
+        Delete the sweep's stored rows first. Without ``resume`` or ``overwrite`` a sweep
+        that already has rows in the store is refused (:class:`SweepError`): committed
+        rows are never deleted silently.
     chunk_size : int, optional
         Episodes per chunk (default: the spec's ``[sweep] chunk``, smaller if that leaves
         workers idle).
@@ -188,25 +191,38 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
     Returns
     -------
     SweepReport
+
+    Raises
+    ------
+    StoreBusyError
+        Another process is writing the store.
     """
     sweep = sweep_id(scenario)
-    store.register(sweep, scenario, source)
-    if not resume:
-        store.delete(sweep)
-    workers = workers or os.cpu_count() or 1
-    size = chunk_size or max(1, min(scenario.chunk, -(-episodes // max(1, 2 * workers))))
-    chunks = plan(store, sweep, scenario, episodes, size)
-    total = sum(len(c.episodes) for c in chunks)
-    advance = progress(total) if progress is not None else (lambda n: None)
-    start = time.perf_counter()
-    if chunks:
-        if engine == "local":
-            _run_local(store, sweep, scenario, chunks, workers, advance)
-        elif engine == "dask":
-            _run_dask(store, sweep, scenario, chunks, workers, advance, scheduler, processes)
-        else:
-            raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
-    seconds = time.perf_counter() - start
+    with store.writer(sweep, episodes):
+        stored = store.count(sweep)
+        if stored and not (resume or overwrite):
+            raise SweepError(
+                f"{store.path}: already holds {stored} rows of this sweep ({sweep}, the same "
+                "spec and seed): add --resume to keep them and compute only what is missing, "
+                "--overwrite to delete and recompute them, or use another --store")
+        store.register(sweep, scenario, source)
+        if overwrite:
+            store.delete(sweep)
+        workers = workers or os.cpu_count() or 1
+        size = chunk_size or max(1, min(scenario.chunk, -(-episodes // max(1, 2 * workers))))
+        chunks = plan(store, sweep, scenario, episodes, size)
+        total = sum(len(c.episodes) for c in chunks)
+        advance = progress(total) if progress is not None else (lambda n: None)
+        start = time.perf_counter()
+        if chunks:
+            if engine == "local":
+                _run_local(store, sweep, scenario, chunks, workers, advance)
+            elif engine == "dask":
+                _run_dask(store, sweep, scenario, chunks, workers, advance, scheduler,
+                          processes)
+            else:
+                raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
+        seconds = time.perf_counter() - start
     summary = summarize(store, sweep, scenario, episodes)
     return SweepReport(sweep, episodes, total, seconds, summary, store.count(sweep))
 
