@@ -62,6 +62,32 @@ def _check_workers(workers: int | None, force: bool) -> None:
         raise SpecError(f"--workers must be at most 256, got {workers}")
 
 
+def _run(scenario, store, episodes, source, args, start, progress):
+    """Run the sweep; on Ctrl-C stop at once (one line, exit 130, no worker left)."""
+    # multiprocessing's tracker would warn about the semaphores of a pool left by Ctrl-C
+    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
+    if quiet not in os.environ.get("PYTHONWARNINGS", ""):
+        os.environ["PYTHONWARNINGS"] = ",".join(
+            w for w in (os.environ.get("PYTHONWARNINGS", ""), quiet) if w)
+    try:
+        return run_sweep(scenario, store, episodes=episodes, source=source,
+                         engine=args.engine, workers=args.workers, scheduler=args.scheduler,
+                         resume=args.resume, overwrite=getattr(args, "overwrite", False),
+                         progress=start)
+    except KeyboardInterrupt:
+        if args.workers == 1 and args.engine == "local":
+            raise  # no worker processes: the usual exit path is quick
+        # the workers are killed already; a pool's or cluster's threads must not delay the
+        # exit (Python joins them at exit): every committed chunk is in the store
+        progress.stop()
+        store.close()
+        print("error: interrupted (every committed chunk is kept: rerun with --resume)",
+              file=sys.stderr)
+        sys.stderr.flush()
+        sys.stdout.flush()
+        os._exit(130)
+
+
 def sweep_command(args: Any) -> int:
     """Run ``armkit sweep`` with the parsed ``args``; return the exit status."""
     from rich.console import Console
@@ -82,10 +108,7 @@ def sweep_command(args: Any) -> int:
     progress, start = _progress_factory(console)
     store = SweepStore(args.store)
     try:
-        report = run_sweep(scenario, store, episodes=episodes, source=spec.source,
-                           engine=args.engine, workers=args.workers, scheduler=args.scheduler,
-                           resume=args.resume, overwrite=getattr(args, "overwrite", False),
-                           progress=start)
+        report = _run(scenario, store, episodes, spec.source, args, start, progress)
     finally:
         progress.stop()
         store.close()

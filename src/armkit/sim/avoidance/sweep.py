@@ -25,6 +25,7 @@ import numpy as np
 from armkit.errors import ArmkitError
 from armkit.sim.avoidance.episodes import simulate_batch
 from armkit.sim.avoidance.metrics import EpisodeMetrics, aggregate
+from armkit.sim.avoidance.processes import die_with_parent, kill_processes
 from armkit.sim.avoidance.scenario import Scenario, sample_obstacles
 from armkit.sim.avoidance.store import SweepStore, sweep_id
 
@@ -99,22 +100,49 @@ def _run_local(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[C
     pending = list(chunks)
     failures = 0
     while pending:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                                   initializer=die_with_parent, initargs=(os.getpid(),))
         try:
-            with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-                futures = {pool.submit(run_chunk, scenario, c): c for c in pending}
-                while futures:
-                    finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        chunk = futures.pop(future)
-                        _store_result(store, sweep, future.result())
-                        pending.remove(chunk)
-                        advance(len(chunk.episodes))
+            futures = {pool.submit(run_chunk, scenario, c): c for c in pending}
+            while futures:
+                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    chunk = futures.pop(future)
+                    _store_result(store, sweep, future.result())
+                    pending.remove(chunk)
+                    advance(len(chunk.episodes))
         except BrokenProcessPool:
+            pool.shutdown(wait=True)
             failures += 1
             if failures > retries:
                 raise SweepError(f"the worker pool broke {failures} times; "
                                  f"{len(pending)} chunks are missing (rerun with --resume)"
                                  ) from None
+        except BaseException:  # Ctrl-C or an error: stop the workers now, not after a chunk
+            kill_processes(_child_pids())
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        else:
+            pool.shutdown(wait=True)
+
+
+def _child_pids() -> list[int]:
+    """Return the process ids of this process's spawned workers (not the tracker)."""
+    import psutil
+
+    try:
+        children = psutil.Process().children()
+    except psutil.Error:
+        return []
+    found = []
+    for child in children:
+        try:
+            command = " ".join(child.cmdline())
+            if "spawn_main" in command and "resource_tracker" not in command:
+                found.append(child.pid)
+        except psutil.Error:
+            continue
+    return found
 
 
 def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Chunk],
@@ -128,9 +156,15 @@ def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Ch
     else:
         cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
                                processes=processes, dashboard_address=None,
-                               silence_logs=40)
+                               silence_logs=50)
         client = Client(cluster)
+    pids: list[int] = []
     try:
+        if cluster is not None and processes:
+            from armkit.sim.avoidance.dask_watch import ParentWatch
+
+            client.register_plugin(ParentWatch(os.getpid()))
+            pids = list(client.run(os.getpid).values())
         shared = client.scatter(scenario, broadcast=True)
         futures = [client.submit(run_chunk, shared, c, pure=False, retries=3) for c in chunks]
         for future in as_completed(futures):
@@ -138,10 +172,32 @@ def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Ch
             _store_result(store, sweep, result)
             advance(len(result.chunk.episodes))
             future.release()
-    finally:
-        client.close()
+    except KeyboardInterrupt:  # Ctrl-C: our workers go now; closing the cluster takes seconds
+        if cluster is not None and processes:
+            kill_processes(pids + _child_pids())
+        raise
+    except BaseException:
+        _close_quietly(client, cluster)
+        raise
+    _close_quietly(client, cluster)
+
+
+def _close_quietly(client, cluster) -> None:
+    import logging
+
+    quiet = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    levels = [logger.level for logger in quiet]
+    for logger in quiet:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        client.close(timeout=2)
         if cluster is not None:
-            cluster.close()
+            cluster.close(timeout=2)
+    except Exception:  # the workers were killed: closing may complain, nothing is lost
+        pass
+    finally:
+        for logger, level in zip(quiet, levels, strict=True):
+            logger.setLevel(level)
 
 
 @dataclass(frozen=True)
