@@ -436,6 +436,11 @@ def test_deep_nesting_is_refused_or_bounded(depth, opener):
     try:
         value = parse(text)
     except ExpressionError as exc:
+        if "functions nested" in str(exc):  # the shape budget after SymPy's rewriting
+            from armkit.symbolic.budgets import EXPRESSION_SHAPE
+
+            assert depth > EXPRESSION_SHAPE.max_function_nesting
+            return
         assert "nesting deeper" in str(exc) or "exponentials nested" in str(exc)
         assert depth > E.MAX_DEPTH or opener == "exp("
         return

@@ -101,6 +101,41 @@ class SolveBudget(Budget):
     timeout: float
 
 
+@dataclass(frozen=True)
+class ShapeBudget:
+    """Limits on the shape of a parsed expression *after* SymPy's automatic rewriting.
+
+    Applied by :func:`armkit.symbolic.parser.check_shape` to every expression a user
+    writes (through ``check`` as well as ``solve``): the parser's own limits (length,
+    nesting of parentheses, exponents as written) see the text, these see what armkit will
+    differentiate, expand and simplify.
+
+    Attributes
+    ----------
+    max_function_nesting : int
+        Deepest nesting of functions of a variable (``sin(cos(q1))`` is 2).
+    max_function_degree : int
+        Largest polynomial degree in function terms (``cos(q1)^2*sin(q2)`` is 3).
+    max_distinct_functions : int
+        Most different function terms in one expression (``sin(q1)``, ``sin(2*q1)``...).
+    max_exponent : int
+        Largest integer exponent of a variable base after folding (``(x^64)^64``).
+    """
+
+    max_function_nesting: int
+    max_function_degree: int
+    max_distinct_functions: int
+    max_exponent: int
+
+
+EXPRESSION_SHAPE = ShapeBudget(max_function_nesting=8, max_function_degree=12,
+                               max_distinct_functions=48, max_exponent=64)
+"""The shape budget of user expressions. A kinematic or inertial expression of a real
+robot is a sum of products of a few sines and cosines of joint sums (degree <= 4, nesting
+<= 2); these limits are three times beyond that and far below what hangs (a degree of 40,
+nesting of 58, 329 different sines: minutes to hours in the derivation)."""
+
+
 # -- simplification strategies (armkit.symbolic.tidy.tidy) --------------------------------
 PLANAR_BODIES_TIDY = TidyBudget(
     "planar-bodies tidy", 250,

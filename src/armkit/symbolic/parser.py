@@ -296,6 +296,7 @@ class _Parser:
             raise self.fail(f"unexpected {_describe(self.token)} (expected an operator or "
                             f"the end){hint}", self.token.column)
         _check_expansion(node.value, self.fail)
+        check_shape(node.value, self.fail)
         return node.value
 
     def expr(self) -> _Node:
@@ -320,8 +321,10 @@ class _Parser:
         while (op := self.accept("*", "/")) is not None:
             right = self.unary()
             if op.text == "/":
-                if right.value == 0 or right.estimate == 0:
-                    raise self.fail("division by zero", op.column)
+                if right.value == 0 or right.estimate == 0 or _is_exact_zero(right):
+                    raise self.fail("division by zero (the divisor is exactly 0, though "
+                                    "written in another form)" if right.value != 0 else
+                                    "division by zero", op.column)
                 factors.append(sp.Pow(right.value, -1))
             else:
                 factors.append(right.value)
@@ -372,7 +375,7 @@ class _Parser:
                             f"{_short(exponent.estimate)})", column)
         estimate = None
         if base.estimate is not None:
-            if base.estimate == 0 and exponent.estimate.real < 0:
+            if exponent.estimate.real < 0 and (base.estimate == 0 or _is_exact_zero(base)):
                 raise self.fail("division by zero (zero to a negative power)", column)
             try:
                 estimate = self._estimate_power(base.estimate, exponent.estimate, column)
@@ -486,6 +489,68 @@ def _short(value: complex) -> str:
 def _did_you_mean(word: str, candidates: list[str]) -> str:
     close = difflib.get_close_matches(word[:100], candidates, n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _is_exact_zero(node: _Node) -> bool:
+    """Whether a constant that rounds near 0 is exactly 0 (``sin(3)^2 + cos(3)^2 - 1``)."""
+    if node.estimate is None or abs(node.estimate) > 1e-9 or node.value.free_symbols:
+        return False
+    try:
+        value = sp.N(node.value, 60)
+    except (TypeError, ValueError, ArithmeticError):  # pragma: no cover - defensive
+        return False
+    return bool(value == 0) or bool(abs(value) < sp.Float("1e-45"))
+
+
+def check_shape(value: sp.Basic, fail: Callable[[str, int], ExpressionError]) -> None:
+    """Refuse an expression, as SymPy has rewritten it, beyond the shape budget.
+
+    SymPy folds ``(x^64)^64`` to ``x^4096`` and keeps ``sin(sin(...))`` as written; what
+    armkit then differentiates, expands and simplifies is this rewritten form, so the
+    limits of :data:`armkit.symbolic.budgets.EXPRESSION_SHAPE` are applied to it.
+    """
+    from armkit.symbolic.budgets import EXPRESSION_SHAPE as budget
+
+    functions: set[sp.Basic] = set()
+    memo: dict[sp.Basic, tuple[int, int]] = {}
+
+    def walk(expr: sp.Basic) -> tuple[int, int]:
+        """Return (function nesting, polynomial degree in function atoms) of ``expr``."""
+        if expr in memo:
+            return memo[expr]
+        if not expr.args or not expr.free_symbols:
+            result = (0, 0)
+        elif isinstance(expr, sp.Function):
+            functions.add(expr)
+            nesting = 1 + max(walk(a)[0] for a in expr.args)
+            result = (nesting, 1)
+        elif isinstance(expr, sp.Pow):
+            nesting, degree = walk(expr.base)
+            walk(expr.exp)
+            n = abs(int(expr.exp)) if expr.exp.is_Integer else 1
+            if n > budget.max_exponent:
+                raise fail(f"exponent too large after simplification: {n} (expected at most "
+                           f"{budget.max_exponent}; SymPy writes (x^a)^b as x^(a*b))", 1)
+            result = (nesting, degree * n)
+        else:
+            parts = [walk(a) for a in expr.args]
+            nesting = max(p[0] for p in parts)
+            combine = sum if isinstance(expr, sp.Mul) else max
+            result = (nesting, combine(p[1] for p in parts))
+        if result[0] > budget.max_function_nesting:
+            raise fail(f"functions nested {result[0]} deep (expected at most "
+                       f"{budget.max_function_nesting}, e.g. sin(cos(q1)))", 1)
+        if result[1] > budget.max_function_degree:
+            raise fail(f"a product of {result[1]} sines, cosines or other functions (expected "
+                       f"a degree of at most {budget.max_function_degree}: its derivatives "
+                       "and simplification would take hours)", 1)
+        memo[expr] = result
+        return result
+
+    walk(value)
+    if len(functions) > budget.max_distinct_functions:
+        raise fail(f"{len(functions)} different function terms such as sin(k*q1) (expected at "
+                   f"most {budget.max_distinct_functions})", 1)
 
 
 def _check_expansion(value: sp.Expr, fail: Callable[[str, int], ExpressionError]) -> None:
