@@ -8,6 +8,7 @@ and reported by :mod:`armkit.cli`).
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from typing import Any, Mapping
@@ -15,6 +16,7 @@ from typing import Any, Mapping
 from armkit.errors import SpecError
 from armkit.kinds.obstacle_avoidance import read_scenario
 from armkit.sim.avoidance import MAX_EPISODES, SweepStore, format_table, run_sweep
+from armkit.sim.avoidance.scenario import SWEEP_WORK_LIMIT, work_estimate
 from armkit.spec import load_spec
 
 
@@ -104,6 +106,14 @@ def sweep_command(args: Any) -> int:
     spec = load_spec(args.spec)
     scenario = read_scenario(spec)
     episodes = args.episodes or (scenario.quick_episodes if args.quick else scenario.episodes)
+    work = work_estimate(scenario.T, scenario.dt, scenario.sensor.rays,
+                         len(scenario.controllers), episodes)
+    if work > SWEEP_WORK_LIMIT and not getattr(args, "allow_long", False):
+        raise SpecError(f"{spec.source}: this sweep would take {work:.3g} ray-steps (episodes "
+                        f"{episodes} x T/dt {math.ceil(scenario.T / scenario.dt)} x rays "
+                        f"{scenario.sensor.rays} x controllers {len(scenario.controllers)}; "
+                        f"at most {SWEEP_WORK_LIMIT:.0e} without --allow-long): add "
+                        "--allow-long to run it knowingly (it is resumable), or fewer episodes")
     console = Console(stderr=True)
     progress, start = _progress_factory(console)
     store = SweepStore(args.store)

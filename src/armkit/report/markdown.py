@@ -18,6 +18,7 @@ from armkit.report.document import (
     status_word,
 )
 from armkit.report.figures import figure_file
+from armkit.report.markup import safe_markdown
 from armkit.report.values import flatten, grid, md_cell, value_markdown
 from armkit.results import ProblemResult
 
@@ -29,13 +30,18 @@ def _slug(heading: str) -> str:
 
 
 def _heading(result: ProblemResult) -> str:
-    return f"{result.id}: {result.title}"
+    return f"{result.id}: {_one_line(result.title)}"
+
+
+def _one_line(text: str) -> str:
+    """User text for a heading or a cell: one line, no raw HTML, no unsafe links."""
+    return safe_markdown(" ".join(str(text).split()))
 
 
 def _statement(text: str) -> str:
     """Shift the statement's own headings down so they nest under the problem's."""
     lines = []
-    for line in text.strip().splitlines():
+    for line in safe_markdown(text.strip()).splitlines():
         stripped = line.lstrip()
         if stripped.startswith("#"):
             level = len(stripped) - len(stripped.lstrip("#"))
@@ -59,7 +65,7 @@ def _overview(results: Sequence[ProblemResult], meta: ReportMeta) -> str:
     for r in results:
         seconds = meta.durations.get(r.id)
         key = " ".join(r.error.split()) if failed(r) else (r.summary or "—")
-        rows.append([f"[{r.id}](#{_slug(_heading(r))})", md_cell(r.title), f"`{r.kind}`",
+        rows.append([f"[{r.id}](#{_slug(_heading(r))})", md_cell(_one_line(r.title)), f"`{r.kind}`",
                      f"**{status_word(r)}**", md_cell(key), reference_summary(r),
                      f"{seconds:.1f} s" if seconds is not None else "—"])
     return _table(["problem", "title", "kind", "status", "key numbers", "references", "time"],
@@ -114,7 +120,8 @@ def problem_markdown(result: ProblemResult, directory: Path) -> str:
                     out += [f"*{label}: figure file `{figure.path}` is missing.*", ""]
                     continue
                 alt = " ".join(figure.caption.replace("]", ")").replace("[", "(").split())
-                out += [f"![{alt}]({figure.path})", "", f"*{label}.* {figure.caption}", ""]
+                caption = safe_markdown(figure.caption)
+                out += [f"![{alt}]({figure.path})", "", f"*{label}.* {caption}", ""]
     return "\n".join(out)
 
 
@@ -122,9 +129,9 @@ def render_markdown(results: Sequence[ProblemResult], directory: Path,
                     meta: ReportMeta | None = None) -> str:
     """Return the whole ``report.md``."""
     meta = meta or ReportMeta()
-    out = [f"# {meta.title}", ""]
+    out = [f"# {_one_line(meta.title)}", ""]
     if meta.subtitle:
-        out += [meta.subtitle, ""]
+        out += [_one_line(meta.subtitle), ""]
     out += [f"*{meta.run_line}*", "", "## Contents", "",
             "- [About this report](#about-this-report)"]
     for r in results:

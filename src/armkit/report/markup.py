@@ -77,6 +77,35 @@ def split_math(text: str) -> Iterator[tuple[str, str]]:
         yield "text", "".join(buffer)
 
 
+_LINK = re.compile(r"(!?)\[([^\]\n]*)\]\(\s*<?((?:[^()\s>]|\([^()\s]*\))*)>?"
+                   r"(?:\s+\"[^\"]*\")?\s*\)")
+_SAFE_TARGET = re.compile(r"(?:https?://|mailto:|#)[^\s]*$", re.IGNORECASE)
+
+
+def safe_markdown(text: str) -> str:
+    r"""Return user text made safe for the Markdown report, math left as it is.
+
+    Outside ``$...$``: ``<`` and ``>`` are escaped (no raw HTML, no ``<script>``, no
+    autolinks), and a link or image whose target is not ``http(s)://``, ``mailto:`` or
+    ``#anchor`` (``javascript:``, ``data:``, ``file:``...) becomes its text.
+
+    Examples
+    --------
+    >>> safe_markdown("[me](javascript:alert(1)) <script>x</script> $a<b$")
+    'me &lt;script&gt;x&lt;/script&gt; $a<b$'
+    """
+    parts = []
+    for kind, piece in split_math(text):
+        if kind != "text":
+            fence = "$$" if kind == "display" else "$"
+            parts.append(f"{fence}{piece}{fence}")
+            continue
+        piece = piece.replace("$", "\\$").replace("<", "&lt;").replace(">", "&gt;")
+        parts.append(_LINK.sub(lambda m: m.group(0) if _SAFE_TARGET.match(m.group(3))
+                               else m.group(2), piece))
+    return "".join(parts)
+
+
 def _find_closing(text: str, start: int, delimiter: str) -> int | None:
     i = start
     while True:

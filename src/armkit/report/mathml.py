@@ -16,10 +16,18 @@ from latex2mathml.converter import convert
 _REWRITES = (
     (re.compile(r"\\bm\b"), r"\\boldsymbol"),
     (re.compile(r"\\eqref\{[^}]*\}"), ""),
+    # links and HTML hooks from user text never reach the MathML: \href{url}{x} shows x
+    (re.compile(r"\\(?:href|url|class|cssId|style|data|htmlData|htmlClass|htmlId|"
+                r"htmlStyle)\s*\{[^{}]*\}"), ""),
     (re.compile(r"\\label\{[^}]*\}"), ""),
     (re.compile(r"\\nonumber\b"), ""),
     (re.compile(r"\\notag\b"), ""),
 )
+
+
+_UNSAFE_ATTRIBUTE = re.compile(
+    r"""\s(?:href|xlink:href|src|on\w+)\s*=\s*("[^"]*"|'[^']*')""", re.IGNORECASE)
+"""Attributes that could link, load or run something: never kept in the MathML."""
 
 
 def normalize_latex(source: str) -> str:
@@ -61,6 +69,7 @@ def to_mathml(source: str, display: bool = False) -> str:
         markup = convert(text, display="block" if display else "inline")
     except Exception:  # latex2mathml raises many types; any of them means "cannot read"
         return fallback(source, display)
+    markup = _UNSAFE_ATTRIBUTE.sub("", markup)
     # The TeX source rides along in ``alttext`` (accessibility, copy/paste, tests).
     return markup.replace("<math ", f'<math alttext="{html.escape(text, quote=True)}" ', 1)
 

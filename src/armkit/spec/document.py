@@ -143,10 +143,10 @@ class Spec:
 # -------------------------------------------------------------------------------------------
 # loading
 # -------------------------------------------------------------------------------------------
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")  # used with fullmatch: "$" would allow "pi\n"
 RESERVED = {"pi", "t"} | set(FUNCTIONS)
 """Names a user symbol may not take (besides :data:`_RESERVED_PATTERN`)."""
-_RESERVED_PATTERN = re.compile(r"^(d{0,2}q\d+|[uvZ]\d+)$")
+_RESERVED_PATTERN = re.compile(r"(d{0,2}q\d+|[uvZ]\d+)")
 
 
 def _locate(lines: Mapping[Key, int], keys: Key) -> int | None:
@@ -164,10 +164,10 @@ def _declare_symbols(source: str, data: dict, lines: Mapping[Key, int]
         return cls(message, source, _locate(lines, keys))
 
     def check_name(keys: Key, name: Any) -> str:
-        if not isinstance(name, str) or not _NAME.match(name):
+        if not isinstance(name, str) or not _NAME.fullmatch(name):
             raise fail(keys, f"symbol name {clip(repr(name))} is not a valid name (expected "
                        "letters, digits and '_', starting with a letter)")
-        if name in RESERVED or _RESERVED_PATTERN.match(name):
+        if name in RESERVED or _RESERVED_PATTERN.fullmatch(name):
             raise fail(keys, f"symbol name {name!r} is reserved (joint variables q1.., dq1.., "
                        "ddq1.., image coordinates u1.., v1.., Z1.., time t, pi and function "
                        "names)")

@@ -42,7 +42,12 @@ def clip(text: str, width: int = 40) -> str:
 
 def short(value: Any) -> str:
     """Return a short ``repr`` of ``value`` (huge integers in scientific notation)."""
-    text = repr(value) if not isinstance(value, int) or abs(value) < 10**20 else f"{value:.3e}"
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**20:
+        digits = str(abs(value))  # past ~308 digits an int has no float form
+        sign = "-" if value < 0 else ""
+        text = f"{sign}{digits[0]}.{digits[1:4]}e+{len(digits) - 1}"
+    else:
+        text = repr(value)
     return clip(text)
 
 

@@ -171,6 +171,9 @@ def _coordinate_count(robot: Table) -> int:
         return robot.integer("q", minimum=1, maximum=MAX_JOINTS)
     if isinstance(raw_q, list):
         n = len(raw_q)
+        if n > MAX_JOINTS:  # the same limit as every other robot form
+            raise robot.error("q", f"at most {MAX_JOINTS} joints are supported, got {n} "
+                              "coordinates in [robot] q")
         expected = [f"q{i}" for i in range(1, n + 1)]
         if raw_q != expected:
             raise robot.error("q", f"[robot] q must name the coordinates in order "

@@ -35,6 +35,7 @@ EVALUATE_KEYS = {"q", "v", "u"}
 SIMULATE_KEYS = {"T", "dt", "torque", "q0", "v0", "alpha", "beta", "hybrid"}
 HYBRID_KEYS = {"v", "lambda", "Kv"}
 MAX_STEPS = 200_000
+MAX_DURATION = 3600.0  # s of simulated time
 """Largest number of integration steps ``T/dt`` a ``[simulate]`` section may ask for
 (each of the three simulations samples its trajectory every ``dt``)."""
 _COMPARISON = re.compile(r"(<=|>=|<|>)")
@@ -274,6 +275,10 @@ def _read_simulate(spec: Spec, robot: Robot | None, h: Sequence[sp.Expr], D: IM 
     v0 = frozen(sim.vector("v0", np.zeros(n - m), length=n - m), dtype=None)
     if dt > T:
         raise sim.error("dt", f"[simulate] dt = {dt:g} is longer than T = {T:g}")
+    if T > MAX_DURATION:  # the integrator's own steps follow the dynamics, not dt
+        raise sim.error("T", f"[simulate] T = {T:g} s is too long (expected at most "
+                        f"{MAX_DURATION:g} s of simulated time: the integrator takes steps "
+                        "on the robot's time scale whatever dt is)")
     steps = T / dt
     if steps > MAX_STEPS:
         raise sim.error("dt", f"[simulate] T/dt = {steps:.3g} steps is too many (expected at "

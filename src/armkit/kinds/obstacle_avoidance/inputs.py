@@ -19,13 +19,17 @@ import numpy as np
 from armkit.control.avoidance import SCHEMES, AvoidanceController
 from armkit.errors import SpecError
 from armkit.sim.avoidance.scenario import (
+    MAX_CHUNK_RAYS,
     MAX_EPISODES,
     MAX_QUICK_EPISODES,
+    MAX_RAYS,
     MAX_SOLVE_EPISODES,
+    SOLVE_WORK_LIMIT,
     ObstacleSpace,
     Scenario,
     Task,
     start_configuration,
+    work_estimate,
 )
 from armkit.spec import COMMON_KEYS, Spec, Table
 from armkit.world.clearance import CLEARANCE_KINDS
@@ -106,6 +110,7 @@ def read_scenario(spec: Spec) -> Scenario:
     controllers = _read_controllers(spec, L)
     timing = _read_timing(spec.table("simulate"), len(lengths), L, task)
     sizes = _read_sweep(spec.table("sweep"))
+    _check_work(spec, sensor.rays, len(controllers), timing, sizes)
     return Scenario(
         lengths=lengths, task=task, q0=q0, obstacles=obstacles, sensor=sensor,
         controllers=controllers, dt=timing.dt, T=timing.T, dq_max=timing.dq_max,
@@ -268,7 +273,7 @@ def _read_sensor(table: Table, L: float) -> ProximitySensor:
     """Read the end-effector sensor of ``[sensor]``."""
     table.check_keys(SENSOR_KEYS)
     return ProximitySensor(table.value("range", 1.5 * L, positive=True),
-                           table.integer("rays", 120, minimum=4, maximum=100_000),
+                           table.integer("rays", 120, minimum=4, maximum=MAX_RAYS),
                            table.value("noise", 0.0, nonnegative=True))
 
 
@@ -345,6 +350,25 @@ def _read_timing(table: Table, n: int, L: float, task: Task) -> _Timing:
         dq_max = (table.value("dq_max", 2.0, positive=True),) * n
     return _Timing(dt, T, dq_max, table.value("stuck_window", 2.0, positive=True),
                    table.value("stuck_distance", 0.02 * L, positive=True))
+
+
+def _check_work(spec: Spec, rays: int, controllers: int, timing: _Timing,
+                sizes: _SweepSizes) -> None:
+    """Refuse a solve-time sweep over :data:`SOLVE_WORK_LIMIT`, or chunks over memory."""
+    sweep = spec.table("sweep")
+    work = work_estimate(timing.T, timing.dt, rays, controllers, sizes.solve_episodes)
+    if work > SOLVE_WORK_LIMIT:
+        raise sweep.error("solve_episodes" if "solve_episodes" in sweep else None,
+                          f"the sweep inside armkit solve would take {work:.3g} ray-steps "
+                          f"(solve_episodes {sizes.solve_episodes} x T/dt "
+                          f"{math.ceil(timing.T / timing.dt)} x rays {rays} x controllers "
+                          f"{controllers}; expected at most {SOLVE_WORK_LIMIT:.0e}, about 5 "
+                          "minutes): lower solve_episodes or T/dt, or use armkit sweep")
+    if sizes.chunk * rays > MAX_CHUNK_RAYS:
+        raise sweep.error("chunk" if "chunk" in sweep else None,
+                          f"[sweep] chunk {sizes.chunk} x [sensor] rays {rays} = "
+                          f"{sizes.chunk * rays:.3g} is too much memory per batch (expected "
+                          f"at most {MAX_CHUNK_RAYS:.0e}): lower chunk")
 
 
 class _SweepSizes(NamedTuple):

@@ -10,6 +10,7 @@ See ``docs/obstacle-avoidance.md``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
@@ -29,6 +30,29 @@ with the four built-in controllers that is 400,000 episode runs, tens of minutes
 ~360 runs/s measured in docs/obstacle-avoidance.md)."""
 MAX_QUICK_EPISODES = 10_000
 """Most episodes of ``[sweep] quick_episodes`` (``--quick`` runs)."""
+MAX_RAYS = 3600
+"""Most rays of ``[sensor] rays`` (0.1 degree of angular resolution)."""
+MAX_CHUNK_RAYS = 4_000_000
+"""Most ``[sweep] chunk`` x ``[sensor] rays``: the batched simulator holds a few arrays of
+that many numbers per chunk (4e6 doubles are 32 MB each)."""
+SOLVE_WORK_LIMIT = 2e10
+"""Most ray-steps (episodes x T/dt x rays x controllers) of the sweep inside ``armkit
+solve``: about 5 minutes at the rate measured for the built-in ex1 (6e7 ray-steps/s);
+the built-in ex1 needs 4e8."""
+SWEEP_WORK_LIMIT = 1e12
+"""Most ray-steps of ``armkit sweep`` without ``--allow-long`` (hours at the measured rate;
+the built-in ex1's 10,000-episode sweep needs 6.7e9)."""
+
+
+def work_estimate(T: float, dt: float, rays: int, controllers: int, episodes: int) -> float:
+    """Return the ray-steps of a sweep: episodes x ceil(T/dt) x rays x controllers.
+
+    Examples
+    --------
+    >>> f"{work_estimate(14.0, 0.01, 120, 4, 600):.3g}"
+    '4.03e+08'
+    """
+    return float(episodes) * math.ceil(T / dt) * rays * controllers
 
 
 @dataclass(frozen=True)
