@@ -52,3 +52,17 @@ def data_uri(path: Path) -> str:
         raise ValueError(f"cannot embed {path.name}: expected one of {', '.join(MEDIA_TYPES)}")
     encoded = base64.b64encode(path.read_bytes()).decode("ascii")
     return f"data:{media_type};base64,{encoded}"
+
+
+def mpl_text(text: str) -> str:
+    r"""Return user text for a Matplotlib label or title, shown literally.
+
+    Matplotlib reads ``$...$`` as mathtext (and fails on an unbalanced ``$``); a
+    controller label such as ``cost $5`` must print as written.
+
+    Examples
+    --------
+    >>> mpl_text("cost $5")
+    'cost \$5'
+    """
+    return str(text).replace("$", r"\$")

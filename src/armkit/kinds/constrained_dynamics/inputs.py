@@ -163,7 +163,30 @@ def _read_h(cons: Table, names: Mapping[str, sp.Basic], q: Sequence[sp.Symbol]
     for i, e in enumerate(h):
         if not e.free_symbols & set(q):
             raise cons.error("h", f"[constraints] h[{i}] does not depend on q1..q{n}")
+    rank = _generic_rank(h, q)
+    if rank < len(h):
+        raise cons.error("h", f"[constraints] the {len(h)} constraints are dependent or "
+                         f"contradictory: their Jacobian dh/dq has rank {rank} at generic "
+                         "configurations (e.g. two constraints on the same joint sum)")
     return tuple(h)
+
+
+def _generic_rank(h: Sequence[sp.Expr], q: Sequence[sp.Symbol]) -> int:
+    """Return the largest rank of dh/dq at three seeded random points (all symbols drawn)."""
+    jacobian = sp.Matrix(list(h)).jacobian(list(q))
+    symbols = sorted(jacobian.free_symbols, key=str)
+    rng = np.random.default_rng(20)
+    best = 0
+    for _ in range(3):
+        values = {s: sp.Float(v) for s, v in zip(symbols, rng.uniform(0.3, 1.7, len(symbols)),
+                                                  strict=True)}
+        try:
+            numeric = np.array(jacobian.subs(values).evalf(), dtype=float)
+        except (TypeError, ValueError):  # not real at this point: try another
+            continue
+        if np.all(np.isfinite(numeric)):
+            best = max(best, int(np.linalg.matrix_rank(numeric)))
+    return best if best else len(h)
 
 
 def _inequalities(spec: Spec, table: Table, names: Mapping[str, sp.Basic]

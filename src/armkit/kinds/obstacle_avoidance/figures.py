@@ -18,6 +18,7 @@ from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from armkit.report.figures import mpl_text  # noqa: E402
 from armkit.results import Figure  # noqa: E402
 from armkit.sim.avoidance.episodes import Trajectory  # noqa: E402
 from armkit.sim.avoidance.metrics import STATUS_NAMES  # noqa: E402
@@ -125,7 +126,7 @@ def snapshots(path: Path, scenario: Scenario, trajectories: Mapping[str, Traject
             _arm(ax, tr.points[k], alpha)
         ee = tr.points[:, -1, :]
         ax.plot(ee[:, 0], ee[:, 1], "-", color="tab:green", lw=1, label="end effector")
-        ax.set_title(name, fontsize=9)
+        ax.set_title(mpl_text(name), fontsize=9)
         if sensed:
             ax.legend(fontsize=6, loc="lower right")
     for ax in list(axes.flat)[len(names):]:
@@ -140,8 +141,8 @@ def time_histories(path: Path, scenario: Scenario, trajectories: Mapping[str, Tr
     """Plot true clearance and path error against time, one line per controller."""
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 4.6), sharex=True)
     for name, tr in trajectories.items():
-        top.plot(tr.t, tr.true_clearance, lw=1, label=name)
-        bottom.plot(tr.t, tr.path_error, lw=1, label=name)
+        top.plot(tr.t, tr.true_clearance, lw=1, label=mpl_text(name))
+        bottom.plot(tr.t, tr.path_error, lw=1, label=mpl_text(name))
     top.axhline(epsilon, color="k", ls=":", lw=0.8)
     top.axhline(0.0, color="r", lw=0.8)
     top.set_ylabel("true clearance H [m]")
@@ -167,7 +168,7 @@ def joint_velocities(path: Path, trajectories: Mapping[str, Trajectory],
         on = tr.mode.astype(float)
         ax.fill_between(tr.t, -max(dq_max), max(dq_max), where=on > 0, color="orange",
                         alpha=0.15, step="post", label="avoidance mode")
-        ax.set_ylabel(f"{name}\n[rad/s]", fontsize=7)
+        ax.set_ylabel(f"{mpl_text(name)}\n[rad/s]", fontsize=7)
         ax.tick_params(labelsize=7)
     axes[0, 0].legend(fontsize=6, ncol=4, loc="upper right")
     axes[-1, 0].set_xlabel("t [s]")
@@ -191,7 +192,7 @@ def outcome_map(path: Path, scenario: Scenario, centers: np.ndarray,
             if pick.any():
                 ax.scatter(centers[pick, 0], centers[pick, 1], s=4, c=STATUS_COLORS[code],
                            label=f"{label} ({pick.sum()})", linewidths=0)
-        ax.set_title(name, fontsize=9)
+        ax.set_title(mpl_text(name), fontsize=9)
         ax.legend(fontsize=6, loc="lower left", markerscale=2)
     for ax in list(axes.flat)[len(names):]:
         ax.axis("off")
@@ -209,6 +210,7 @@ def animation(path: Path, scenario: Scenario, trajectory: Trajectory, title: str
     (arm,) = ax.plot([], [], "-o", color="tab:blue", lw=2, ms=3)
     (trace,) = ax.plot([], [], "-", color="tab:green", lw=1)
     (seen,) = ax.plot([], [], ".", color="tab:red", ms=2)
+    title = mpl_text(title)
     label = ax.set_title(title, fontsize=8)
     index = np.linspace(0, len(trajectory.t) - 1, frames).astype(int)
     cumulative = np.cumsum([len(s) for s in trajectory.sensed])

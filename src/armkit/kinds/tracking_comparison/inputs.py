@@ -262,9 +262,29 @@ def _trajectory(spec: Spec, n: int) -> JointTrajectory:
     table.check_keys({"qd"})
     expressions = table.expr_vector("qd", spec.names(t=TIME), length=n)
     try:
-        return JointTrajectory.from_expressions(expressions, TIME, spec.params)
+        trajectory = JointTrajectory.from_expressions(expressions, TIME, spec.params)
     except ModelError as exc:
         raise spec.error(("trajectory", "qd"), str(exc)) from None
+    _check_defined(spec, trajectory)
+    return trajectory
+
+
+def _check_defined(spec: Spec, trajectory: JointTrajectory) -> None:
+    """Refuse a trajectory whose value, velocity or acceleration is not finite on [0, T]."""
+    raw_T = spec.table("simulate").raw("T", 10.0)
+    T = float(raw_T) if isinstance(raw_T, (int, float)) and not isinstance(raw_T, bool) and (
+        0 < raw_T < 1e6) else 10.0
+    for time in np.linspace(0.0, T, 41):
+        try:
+            with np.errstate(all="raise"):
+                values = trajectory.sample(float(time))
+            finite = all(np.all(np.isfinite(v)) for v in values)
+        except (ArithmeticError, ValueError, TypeError):
+            finite = False
+        if not finite:
+            raise spec.error(("trajectory", "qd"), f"[trajectory] qd, its velocity or its "
+                             f"acceleration is not defined (or not finite) at t = {time:g} s "
+                             "(e.g. sqrt(t) has no derivative at 0)")
 
 
 def _gains(spec: Spec, n: int) -> Gains:

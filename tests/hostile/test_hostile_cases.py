@@ -1,0 +1,99 @@
+"""The hostile-input corpus (issue 20): every ``cases/*.toml`` through check and solve.
+
+Each case file states in its first comment lines what it is (``# hostile case:``), the
+exit status expected (``# expect: 0`` or ``2``), optionally a pattern the one error line
+must match (``# match:``) and ``# solve: no`` when only ``check`` runs (a long solve is
+covered by a direct test instead). Every case: exit 0 or 2, no traceback, no "internal
+failure", one ``error:`` line when refused; a refused case writes nothing; a solved case
+writes a report with no script, no ``javascript:`` link and no ``href`` from user text.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from tests.hostile.hostile_helpers import run, snapshot
+
+CASES = sorted((Path(__file__).parent / "cases").glob("*.toml"))
+
+
+def header(path: Path) -> dict[str, str]:
+    """Return the ``# key: value`` lines at the top of a case file."""
+    found = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        match = re.match(r"#\s*(hostile case|expect|match|solve):\s*(.*)$", line)
+        if not match:
+            break
+        found[match.group(1)] = match.group(2)
+    return found
+
+
+def test_the_corpus_is_there():
+    assert len(CASES) >= 20
+    for path in CASES:
+        assert {"hostile case", "expect"} <= set(header(path)), path.name
+
+
+def _clean(status: int, err: str) -> list[str]:
+    assert status in (0, 2), err
+    assert "Traceback" not in err and "internal failure" not in err, err
+    return [line for line in err.splitlines() if line.startswith("error:")]
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
+def test_case(path, tmp_path, monkeypatch):
+    info = header(path)
+    expect = int(info["expect"])
+    case = tmp_path / path.name
+    case.write_bytes(path.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    status, out, err = run(["check", path.name])
+    errors = _clean(status, err)
+    assert status == expect, (out, err)
+    if expect == 2:
+        assert len(errors) == 1 and errors[0].startswith(f"error: {path.name}"), err
+        assert re.search(info.get("match", ""), errors[0]), (info.get("match"), errors[0])
+        before = snapshot(tmp_path)
+        status, _, err = run(["solve", path.name, "-o", "OUT"])
+        assert status == 2 and len(_clean(status, err)) == 1, err
+        assert snapshot(tmp_path) == before  # nothing written
+        return
+    if info.get("solve", "").startswith("no"):
+        return
+    status, _, err = run(["solve", path.name, "--quick", "-o", "OUT"])
+    _clean(status, err)
+    assert status == 0, err
+    page = (tmp_path / "OUT" / "index.html").read_text(encoding="utf-8")
+    markdown = (tmp_path / "OUT" / "report.md").read_text(encoding="utf-8")
+    assert "<script" not in page.lower()
+    assert not re.search(r"""(href|src)\s*=\s*["']?\s*javascript:""", page, re.IGNORECASE)
+    assert "<script" not in markdown.lower()
+    assert "](javascript:" not in markdown.lower()
+
+
+def test_a_dollar_in_a_controller_label_renders_in_matplotlib(tmp_path):
+    """The obstacle figures pass labels through mpl_text: '$' and TeX print literally."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from armkit.report.figures import mpl_text
+
+    label = header(Path(__file__).parent / "cases" / "controller-label-dollar.toml")
+    text = r"$\frac{a}{$ 100% _x_ \ "
+    figure, axes = plt.subplots()
+    try:
+        axes.set_title(mpl_text(text))
+        axes.plot([0, 1], [0, 1], label=mpl_text("cost $5"))
+        axes.legend()
+        figure.savefig(tmp_path / "label.png")  # mathtext would raise on the bare '$'
+        with pytest.raises(ValueError):
+            axes.set_title(text)
+            figure.savefig(tmp_path / "broken.png")
+    finally:
+        plt.close(figure)
+    assert label["expect"] == "0"
