@@ -97,3 +97,23 @@ def test_a_dollar_in_a_controller_label_renders_in_matplotlib(tmp_path):
     finally:
         plt.close(figure)
     assert label["expect"] == "0"
+
+
+@pytest.mark.parametrize("kind, needle", [
+    ("loop", "is a symbolic link in a loop"),
+    ("dangling", "is a symbolic link to 'nowhere.toml', which does not exist"),
+    ("utf32", "file is UTF-32 text (expected UTF-8)"),
+    ("utf16", "file is UTF-16 text (expected UTF-8)"),
+])
+def test_unclear_file_messages_are_clear(tmp_path, monkeypatch, kind, needle):
+    monkeypatch.chdir(tmp_path)
+    if kind == "loop":
+        Path("a.toml").symlink_to("b.toml")
+        Path("b.toml").symlink_to("a.toml")
+    elif kind == "dangling":
+        Path("a.toml").symlink_to("nowhere.toml")
+    else:
+        Path("a.toml").write_bytes('armkit = 1\n'.encode("utf-32" if kind == "utf32"
+                                                          else "utf-16"))
+    status, _, err = run(["check", "a.toml"])
+    assert status == 2 and len(err.splitlines()) == 1 and needle in err, err

@@ -8,6 +8,8 @@ what was received.
 
 from __future__ import annotations
 
+import errno
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -393,6 +395,19 @@ def _check_top_level(data: dict[str, Any], kind: str,
             raise fail((key,), f"'{key}' must be a string, got {kind_of(data[key])}")
 
 
+def _broken_link(path: Path) -> str:
+    """Describe a symbolic link that leads nowhere: a loop, or a missing target."""
+    try:
+        path.resolve(strict=True)
+    except RuntimeError:
+        return "is a symbolic link in a loop (expected a TOML spec file)"
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            return "is a symbolic link in a loop (expected a TOML spec file)"
+    return (f"is a symbolic link to {os.readlink(path)!r}, which does not exist (expected "
+            "a TOML spec file)")
+
+
 def load_spec(path_or_name: str | Path) -> Spec:
     """Load a spec file, or a built-in problem such as ``exam-2020-09-11/ex3``.
 
@@ -415,6 +430,8 @@ def load_spec(path_or_name: str | Path) -> Spec:
         elif builtin is not None:
             raise SpecError(f"{source!r} is a problem set, not one problem (expected a spec "
                             "file or a problem name, see 'armkit list')", source)
+        elif path.is_symlink() and not path.exists():
+            raise SpecError(_broken_link(path), source)
         elif path.is_dir():
             raise SpecError("is a directory (expected a TOML spec file)", source)
         elif path.exists():
@@ -430,6 +447,8 @@ def load_spec(path_or_name: str | Path) -> Spec:
     if len(raw) > MAX_SPEC_BYTES:
         raise SpecError(f"file too large (expected a spec of at most {MAX_SPEC_BYTES} bytes)",
                         source)
+    if raw.startswith((b"\xff\xfe\x00\x00", b"\x00\x00\xfe\xff")):
+        raise SpecError("file is UTF-32 text (expected UTF-8)", source, 1)
     if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
         raise SpecError("file is UTF-16 text (expected UTF-8)", source, 1)
     try:

@@ -196,6 +196,8 @@ class Table:
                 number = float(expr)
             except (TypeError, ValueError, OverflowError):
                 raise self.error(path, f"{label} must be a real number, got {expr}") from None
+            if number != 0 and abs(number) < 1e-12 and _zero_in_high_precision(expr):
+                number = 0.0  # an exact 0 that double-precision rounding made -1e-122
         else:
             raise self.error(path, f"{label} must be a number, got {kind_of(value)}")
         if not math.isfinite(number):
@@ -383,3 +385,12 @@ class Table:
                            for j, v in enumerate(row)] for i, row in enumerate(rows)])
 
 
+def _zero_in_high_precision(expr) -> bool:
+    """Whether a constant expression that rounds to a tiny float is 0 at 60 digits."""
+    import sympy as sp
+
+    try:
+        value = sp.N(expr, 60)
+    except (TypeError, ValueError, ArithmeticError):  # pragma: no cover - defensive
+        return False
+    return bool(value == 0) or bool(abs(value) < sp.Float("1e-45"))
