@@ -22,9 +22,9 @@ Summary = Mapping[str, Mapping[str, float]]
 
 
 class Claim(NamedTuple):
-    """One claim as measured: does it hold, and the measured statement."""
+    """One claim as measured: does it hold (``None``: not judged), the measured statement."""
 
-    holds: bool
+    holds: bool | None
     detail: str
 
 
@@ -45,12 +45,25 @@ def measure_claims(scenario: Scenario, summary: Summary, tracking: TrackingCheck
     switching = [c.name for c in scenario.controllers if c.scheme == "switching"]
     name = switching[0] if switching else next(iter(summary))
     s, others = summary[name], {n: v for n, v in summary.items() if n != name}
-    return {
-        "tracks_exactly_when_far": _tracks_exactly_when_far(scenario, name, s, tracking),
+    claims = {"tracks_exactly_when_far": _tracks_exactly_when_far(scenario, name, s, tracking)}
+    if not s.get("simulated", 0):  # every episode excluded: the sweep shows nothing
+        why = Claim(None, f"{name}: not judged: none of the {s.get('episodes', 0)} sweep "
+                    "episodes was simulated (every obstacle intersected the start "
+                    "configuration)")
+        return claims | {key: why for key in ("path_abandoned_during_avoidance",
+                                             "velocity_jumps_at_switches", "may_get_stuck")}
+    return claims | {
         "path_abandoned_during_avoidance": _path_abandoned(scenario, name, s, others),
         "velocity_jumps_at_switches": _velocity_jumps(scenario, name, s, others),
         "may_get_stuck": _may_get_stuck(scenario, name, s, others),
     }
+
+
+def unjudged_findings(stated: tuple[tuple[str, bool], ...], claims: Mapping[str, Claim]
+                      ) -> list[str]:
+    """One finding per stated claim the sweep could not judge (no reference is made)."""
+    return [f"{key} (seed: {value}): {claims[key].detail}" for key, value in stated
+            if claims[key].holds is None]
 
 
 def _tracks_exactly_when_far(scenario: Scenario, name: str, s: Mapping[str, float],
@@ -111,6 +124,8 @@ def compare_claims(stated: tuple[tuple[str, bool], ...], claims: Mapping[str, Cl
     references = []
     for key, value in stated:
         holds, detail = claims[key]
+        if holds is None:  # not judged: a finding says so (unjudged_findings)
+            continue
         agrees = bool(holds) == bool(value)
         references.append(Reference(key, agrees, detail, value, bool(holds)))
     return references

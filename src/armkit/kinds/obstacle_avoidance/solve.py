@@ -24,6 +24,7 @@ from armkit.kinds.obstacle_avoidance.references import (
     compare_claims,
     measure_claims,
     reference_findings,
+    unjudged_findings,
 )
 from armkit.kinds.obstacle_avoidance.steps import derivation_steps
 from armkit.results import ProblemResult, Reference
@@ -102,9 +103,10 @@ def solve(inputs: AvoidanceInputs, context: SolveContext) -> ProblemResult:
     progress.advance()
     sweep = run_monte_carlo(scenario, monte_carlo_episodes(scenario, context.quick), progress)
 
-    references = compare_claims(inputs.stated, measure_claims(scenario, sweep.summary,
-                                                              tracking))
-    findings = reference_findings(references) + sweep_findings(sweep)
+    claims = measure_claims(scenario, sweep.summary, tracking)
+    references = compare_claims(inputs.stated, claims)
+    findings = (reference_findings(references) + unjudged_findings(inputs.stated, claims)
+                + sweep_findings(sweep))
     results = record_results(scenario, case, sweep, tracking)
 
     figures = draw_figures(context.figures_dir, context.problem_id, scenario,
