@@ -249,5 +249,6 @@ def evaluate_grid(functions: CartesianFunctions, qs: np.ndarray) -> dict[str, np
     M, J, p = functions.M(qs), functions.J(qs), functions.p(qs)
     G = mobility_matrix(M, J)
     mu = np.linalg.eigvalsh(G)
-    index = np.where(mu[..., -1] > 0, np.clip(mu[..., 0], 0, None) / mu[..., -1], 0.0)
+    top, bottom = np.clip(mu[..., 0], 0, None), np.asarray(mu[..., -1], dtype=float)
+    index = np.divide(top, bottom, out=np.zeros(np.shape(bottom)), where=bottom > 0)
     return {"p": p, "mobility": G, "isotropy_index": index}

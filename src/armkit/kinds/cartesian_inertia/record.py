@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from armkit.kinds.cartesian_inertia.analysis import (
@@ -33,14 +34,20 @@ def symbolic_results(derivation: Derivation) -> dict[str, Any]:
     results["singular_configurations"] = [t for s in singular for t in s.solutions]
     results["Jinv"] = ci.Jinv if ci.Jinv is not None else NOT_SQUARE
     results["Mp"] = ci.Mp if ci.Mp is not None else "(J M^-1 J^T)^-1 (too large to print)"
-    if ci.Mp is not None:
+    if degenerate(derivation):
+        results["Mp"] = "undefined (det J is identically 0)"
+    elif ci.Mp is not None:
         results.update(mp_elements(ci.Mp, ci.m))
     results["Mp_inverse"] = (ci.mobility if ci.mobility is not None else
                              "J M^-1 J^T (too large to print)")
     results.update({f"T{i}": T for i, T in enumerate(derivation.energies, start=1)})
     results["isotropy_conditions"] = [f"{sp.sstr(e)} = 0" for e in isotropy.equations]
-    results["isotropic_configurations"] = list(isotropy.solutions)
-    results["isotropic_configurations_value"] = list(isotropy.solution_values)
+    if degenerate(derivation):  # M_p exists nowhere: no configuration is isotropic
+        results["isotropic_configurations"] = "undefined (det J is identically 0)"
+        results["isotropic_configurations_value"] = []
+    else:
+        results["isotropic_configurations"] = list(isotropy.solutions)
+        results["isotropic_configurations_value"] = list(isotropy.solution_values)
     results["isotropy_at_q"] = [f"{sp.sstr(e)} = 0" for e in isotropy.at_point]
     results["isotropy_at_q_parameters"] = list(isotropy.at_point_parameters)
     return results
@@ -59,7 +66,8 @@ def numeric_results(derivation: Derivation, numbers: Numbers | NoNumbers) -> dic
             UNDEFINED if derivation.ci.square else NOT_SQUARE),
         "Mp_value": value.Mp if value.Mp is not None else UNDEFINED,
         "Mp_inverse_value": value.mobility,
-        "isotropic": bool(numbers.isotropic), "isotropy_index": ellipse.isotropy_index,
+        "isotropic": UNDEFINED if value.singular else bool(numbers.isotropic),
+        "isotropy_index": ellipse.isotropy_index,
         "Mp_eigenvalues": ellipse.eigenvalues, "Mp_axes": ellipse.axes,
         "acceleration_semi_axes": ellipse.acceleration_semi_axes,
         "velocity_semi_axes": ellipse.velocity_semi_axes,
@@ -73,8 +81,18 @@ def numeric_results(derivation: Derivation, numbers: Numbers | NoNumbers) -> dic
     return results
 
 
+def degenerate(derivation: Derivation) -> bool:
+    """Whether ``det J`` (or ``det J J^T``) is identically 0: ``M_p`` exists nowhere."""
+    det = derivation.ci.detJ
+    return bool(det == 0 or det.is_zero is True)
+
+
 def symbolic_findings(derivation: Derivation) -> tuple[str, ...]:
     """Name the singular configurations and where ``M_p`` is isotropic."""
+    if degenerate(derivation):
+        return ("J is singular at every configuration (det J is identically 0: the tip "
+                "cannot move in every task direction, e.g. zero-length links): M_p is "
+                "undefined everywhere, so no isotropy is claimed.",)
     found = []
     for s in derivation.singular:
         named = "; ".join(s.solutions) if s.solutions else (s.note or "not solved")
@@ -109,5 +127,8 @@ def numeric_findings(numbers: Numbers | NoNumbers, q_text: str) -> tuple[str, ..
         found.append(f"F = {vector_text(r.force)} gives p'' = M_p^-1 F = "
                      f"{vector_text(r.acceleration)} m/s^2: "
                      + ("parallel to F." if r.parallel else
-                        f"not parallel ({r.angle_deg:.3g} deg apart)."))
+                        f"not parallel ({r.angle_deg:.3g} deg apart)." if
+                        np.isfinite(r.angle_deg) else
+                        "no direction (the force moves the tip nowhere), so parallel or not "
+                        "is undefined."))
     return tuple(found)
