@@ -119,7 +119,10 @@ def _run_local(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[C
                                  f"{len(pending)} chunks are missing (rerun with --resume)"
                                  ) from None
         except BaseException:  # Ctrl-C or an error: stop the workers now, not after a chunk
-            kill_processes(_child_pids())
+            # the pool's own processes (CPython keeps them in ``_processes``), else every
+            # spawned child of this process
+            own = list(getattr(pool, "_processes", None) or {}) or _child_pids()
+            kill_processes(own)
             pool.shutdown(wait=False, cancel_futures=True)
             raise
         else:
