@@ -26,17 +26,20 @@ never when it is the current directory or one above it.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 import time
 import traceback
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 from armkit.errors import (
     EXIT_BAD_INPUT,
@@ -190,6 +193,63 @@ def _bad_input_lines(exc: SpecError | ModelError, source: str) -> tuple[str, str
 _WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EFBIG}
 
 
+PROBLEM_SECONDS = 1800.0
+"""Wall-clock budget of one problem in ``armkit solve`` [s] (``--allow-long``: none;
+``ARMKIT_PROBLEM_SECONDS`` overrides it). The spec-time limits make ``check`` refuse what
+is known to be long; this budget stops what they could not foresee."""
+
+
+class ProblemBudgetExceeded(BaseException):
+    """A problem ran past its time budget (a BaseException: no kind's handler swallows it)."""
+
+
+@contextlib.contextmanager
+def time_budget(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`ProblemBudgetExceeded` in the block after ``seconds`` (main thread only).
+
+    An outer ``SIGALRM`` timer that would fire first is left alone, and a later one is
+    restored afterwards (test runners use them too).
+    """
+    usable = (seconds is not None and hasattr(signal, "setitimer")
+              and threading.current_thread() is threading.main_thread())
+    if not usable:
+        yield
+        return
+    assert seconds is not None
+    outer, interval = signal.getitimer(signal.ITIMER_REAL)
+    if outer and outer <= seconds:
+        yield
+        return
+
+    def stop(signum, frame):
+        raise ProblemBudgetExceeded(f"stopped after its time budget of {seconds:g} s (the "
+                                    "derivation or simulation is larger than armkit's "
+                                    "limits foresaw): simplify the spec, or give "
+                                    "--allow-long to let it run")
+
+    previous = signal.signal(signal.SIGALRM, stop)
+    start = time.monotonic()
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        if outer:
+            left = outer - (time.monotonic() - start)
+            signal.setitimer(signal.ITIMER_REAL, max(left, 1e-3), interval)
+
+
+def problem_budget(allow_long: bool) -> float | None:
+    """Return the per-problem budget [s]: none with ``--allow-long``."""
+    if allow_long:
+        return None
+    try:
+        return float(os.environ.get("ARMKIT_PROBLEM_SECONDS", PROBLEM_SECONDS))
+    except ValueError:
+        return PROBLEM_SECONDS
+
+
 def _internal_failure(exc: Exception, source: str) -> tuple[int, str, str]:
     if os.environ.get("ARMKIT_DEBUG"):
         traceback.print_exc()
@@ -206,7 +266,7 @@ def _os_failure(exc: OSError, source: str) -> tuple[int, str, str]:
 
 
 def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
-                   progress=None) -> Outcome:
+                   progress=None, budget: float | None = None) -> Outcome:
     """Solve a read spec with ``work`` as its output directory; never raises an ``Exception``.
 
     On success the result is checked for export (``results.json``) and for the report;
@@ -226,7 +286,8 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
         return Outcome(_failed_result(spec, pid, text), 0.0, EXIT_INTERNAL,
                        f"error: {spec.source}: {text}")
     try:
-        result = solve_read(read, context)
+        with time_budget(budget):
+            result = solve_read(read, context)
         if not isinstance(result, ProblemResult):
             raise TypeError(f"solve returned {type(result).__name__}, expected ProblemResult")
         result = replace(result, id=pid, statement=result.statement or spec.statement,
@@ -235,6 +296,9 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
         problem_html(result, work)         # renderable, likewise
         problem_markdown(result, work)
         return Outcome(result, time.perf_counter() - start)
+    except ProblemBudgetExceeded as exc:  # a safety net: check could not foresee it
+        code, text = EXIT_BAD_INPUT, str(exc)
+        line = f"error: {spec.source}: {text}"
     except (SpecError, ModelError) as exc:  # bad input, found while solving
         code, text, line = EXIT_BAD_INPUT, *_bad_input_lines(exc, spec.source)
     except ArmkitError as exc:
@@ -334,7 +398,8 @@ def report_meta(names: Sequence[str], specs: Sequence[Spec], quick: bool, durati
                       subtitle=f"{len(specs)} problems: " + ", ".join(s.source for s in specs))
 
 
-def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool = False) -> int:
+def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool = False,
+                  allow_long: bool = False) -> int:
     """``armkit solve``: solve everything in a staging directory, then move it into place."""
     from armkit.report.terminal import ProgressDisplay, print_summary
 
@@ -355,7 +420,8 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
                 pid = problem_id(read.spec, taken)
                 display.start(pid, read.spec.title)
                 work = staging / ".work" / pid
-                outcome = solve_isolated(read, pid, work, quick=quick, progress=display.task)
+                outcome = solve_isolated(read, pid, work, quick=quick, progress=display.task,
+                                         budget=problem_budget(allow_long))
                 if not outcome.result.error:
                     outcome = replace(outcome, result=merge_work(outcome.result, work, staging))
                 display.finish(outcome.result, outcome.seconds)

@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="spec files or built-in names (default: exam-2020-09-11)")
     solve.add_argument("-o", "--output", default="armkit-out", metavar="DIR",
                        help="output directory (default: armkit-out)")
+    solve.add_argument("--allow-long", action="store_true",
+                       help="no time budget per problem (default 1800 s)")
     solve.add_argument("--quick", action="store_true",
                        help="shorten simulations and sweeps for a fast look")
 
@@ -121,7 +123,8 @@ def _run(args: argparse.Namespace) -> int:
     if command == "solve":
         from armkit.app import solve_command
 
-        return solve_command(args.specs, output=args.output, quick=args.quick)
+        return solve_command(args.specs, output=args.output, quick=args.quick,
+                             allow_long=args.allow_long)
     if command == "list":
         from armkit.app import list_command
 
