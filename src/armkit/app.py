@@ -240,6 +240,45 @@ def time_budget(seconds: float | None) -> Iterator[None]:
             signal.setitimer(signal.ITIMER_REAL, max(left, 1e-3), interval)
 
 
+@contextlib.contextmanager
+def _numpy_overflows(found: list[str]) -> Iterator[None]:
+    """Record NumPy overflows and invalid operations (inf - inf) in the block, not warn."""
+    import numpy as np
+
+    previous = np.seterrcall(lambda kind, flag: found.append(kind))
+    try:
+        with np.errstate(over="call", invalid="call"):
+            yield
+    finally:
+        np.seterrcall(previous)
+
+
+def _first_infinite(value: Any, name: str) -> str | None:
+    """Return the name of the first infinite number in a result value, or None."""
+    import numpy as np
+
+    if isinstance(value, (float, np.floating)):
+        return name if np.isinf(value) else None
+    if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+        return name if np.isinf(value).any() else None
+    if isinstance(value, dict):
+        value = list(value.values())
+    if isinstance(value, (list, tuple)):
+        for item in value:
+            found = _first_infinite(item, name)
+            if found:
+                return found
+    return None
+
+
+def _refuse_overflowed(result: ProblemResult) -> None:
+    """After an overflow, an infinite result is the inputs' size, not a value: refuse it."""
+    for name, value in result.results.items():
+        if _first_infinite(value, name):
+            raise ModelError(f"result {name} overflowed to infinity: the spec's numbers are "
+                             "too large for double precision (scale them, e.g. other units)")
+
+
 def problem_budget(allow_long: bool) -> float | None:
     """Return the per-problem budget [s]: none with ``--allow-long``."""
     if allow_long:
@@ -279,6 +318,7 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
     context = SolveContext(problem_id=pid, output_dir=work, quick=quick, progress=progress)
     start = time.perf_counter()
     spec = read.spec
+    overflows: list[str] = []  # NumPy overflows while solving (the inputs' size)
     missing = kind_unavailable(spec.kind)
     if missing:
         shutil.rmtree(work, ignore_errors=True)
@@ -286,8 +326,10 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
         return Outcome(_failed_result(spec, pid, text), 0.0, EXIT_INTERNAL,
                        f"error: {spec.source}: {text}")
     try:
-        with time_budget(budget):
+        with time_budget(budget), _numpy_overflows(overflows):
             result = solve_read(read, context)
+        if "overflow" in overflows:
+            _refuse_overflowed(result)
         if not isinstance(result, ProblemResult):
             raise TypeError(f"solve returned {type(result).__name__}, expected ProblemResult")
         result = replace(result, id=pid, statement=result.statement or spec.statement,
@@ -296,6 +338,11 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
         problem_html(result, work)         # renderable, likewise
         problem_markdown(result, work)
         return Outcome(result, time.perf_counter() - start)
+    except OverflowError as exc:  # a Python float past 1.8e308: the inputs' size
+        code = EXIT_BAD_INPUT
+        text = (f"a value overflowed double precision ({' '.join(str(exc).split())}): the "
+                "spec's numbers are too large")
+        line = f"error: {spec.source}: {text}"
     except ProblemBudgetExceeded as exc:  # a safety net: check could not foresee it
         code, text = EXIT_BAD_INPUT, str(exc)
         line = f"error: {spec.source}: {text}"
@@ -306,8 +353,15 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
         line = f"error: {spec.source}: {text}"
     except OSError as exc:  # the output folder's device, or a bug
         code, text, line = _os_failure(exc, spec.source)
-    except Exception as exc:  # a bug in a kind: report it, keep the other problems
+    except Exception as exc:  # a bug in a kind (or the inputs' size): report it, go on
         code, text, line = _internal_failure(exc, spec.source)
+        if overflows or "must not contain infs or nans" in str(exc).lower():
+            # a matrix that overflowed (LinAlgError, ValueError): the inputs' size
+            code = EXIT_BAD_INPUT
+            text = (f"values became infinite while solving ({type(exc).__name__}: "
+                    f"{' '.join(str(exc).split())}): the spec's numbers are too large for "
+                    "double precision (scale them, e.g. other units)")
+            line = f"error: {spec.source}: {text}"
     shutil.rmtree(work, ignore_errors=True)
     return Outcome(_failed_result(spec, pid, text), time.perf_counter() - start, code, line)
 

@@ -1,7 +1,8 @@
 """The hostile-input corpus (issue 20): every ``cases/*.toml`` through check and solve.
 
 Each case file states in its first comment lines what it is (``# hostile case:``), the
-exit status expected (``# expect: 0`` or ``2``), optionally a pattern the one error line
+exit status expected of ``check`` (``# expect: 0`` or ``2``) and, when ``check`` accepts
+but ``solve`` must refuse, ``# solve-expect: 2``; optionally a pattern the one error line
 must match (``# match:``) and ``# solve: no`` when only ``check`` runs (a long solve is
 covered by a direct test instead). Every case: exit 0 or 2, no traceback, no "internal
 failure", one ``error:`` line when refused; a refused case writes nothing; a solved case
@@ -23,7 +24,8 @@ def header(path: Path) -> dict[str, str]:
     """Return the ``# key: value`` lines at the top of a case file."""
     found = {}
     for line in path.read_text(encoding="utf-8").splitlines():
-        match = re.match(r"#\s*(hostile case|expect|match|solve):\s*(.*)$", line)
+        match = re.match(r"#\s*(hostile case|expect|solve-expect|match|solve):\s*(.*)$",
+                         line)
         if not match:
             break
         found[match.group(1)] = match.group(2)
@@ -64,7 +66,12 @@ def test_case(path, tmp_path, monkeypatch):
     if info.get("solve", "").startswith("no"):
         return
     status, _, err = run(["solve", path.name, "--quick", "-o", "OUT"])
-    _clean(status, err)
+    errors = _clean(status, err)
+    if info.get("solve-expect") == "2":  # found while solving: one line, the run reported
+        assert status == 2 and len(errors) == 1, err
+        assert re.search(info.get("match", ""), errors[0]), (info.get("match"), errors[0])
+        assert (tmp_path / "OUT" / "results.json").is_file()
+        return
     assert status == 0, err
     page = (tmp_path / "OUT" / "index.html").read_text(encoding="utf-8")
     markdown = (tmp_path / "OUT" / "report.md").read_text(encoding="utf-8")
