@@ -17,6 +17,8 @@ from tests.hostile.hostile_helpers import run
 from armkit.sim.avoidance import StoreBusyError, SweepStore
 from armkit.sim.avoidance.store import APPLICATION_ID, SCHEMA_VERSION
 
+pytestmark = pytest.mark.slow  # a few in-process sweeps (the first compiles the kernels)
+
 
 @pytest.fixture(scope="module")
 def spec(tmp_path_factory) -> str:
