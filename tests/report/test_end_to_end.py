@@ -55,7 +55,8 @@ def test_armkit_solve_in_a_child_process(spec_dir, tmp_path):
                 site, timeout=120)
     assert done.returncode == 1, done.stderr
     out = tmp_path / "armkit-out"  # the default DIR, in the working directory
-    assert sorted(p.name for p in out.iterdir()) == ["figures", "index.html", "report.md",
+    assert sorted(p.name for p in out.iterdir()) == [".armkit-manifest.json", "figures",
+                                                     "index.html", "report.md",
                                                      "results.json"]
     assert "error: " in done.stderr and "Traceback" not in done.stderr
     assert "FAILED" in done.stdout and "(1 of 2 problems FAILED)" in done.stdout
