@@ -11,6 +11,7 @@ writes a report with no script, no ``javascript:`` link and no ``href`` from use
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -79,6 +80,13 @@ def test_case(path, tmp_path, monkeypatch):
     assert not re.search(r"""(href|src)\s*=\s*["']?\s*javascript:""", page, re.IGNORECASE)
     assert "<script" not in markdown.lower()
     assert "](javascript:" not in markdown.lower()
+    problem = json.loads((tmp_path / "OUT" / "results.json").read_text())["problems"][0]
+    findings = " ".join(problem["findings"])
+    assert not re.search(r"\bnan\b", findings), findings  # no NaN stated as a value
+    if path.stem == "zero-length-links-cartesian":  # undefined, not a claimed property
+        assert "M_p is undefined everywhere" in findings and "isotropic at" not in findings
+        assert problem["results"]["Mp"].startswith("undefined")
+        assert problem["results"]["isotropic"].startswith("does not exist")
 
 
 def test_a_dollar_in_a_controller_label_renders_in_matplotlib(tmp_path):

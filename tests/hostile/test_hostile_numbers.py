@@ -28,19 +28,3 @@ def test_a_sweep_with_every_episode_excluded_judges_no_claim_about_it():
     assert len(findings) == 3 and all("not judged" in f for f in findings)
     assert not any("nan" in f for f in findings)
 
-
-def test_zero_length_links_give_undefined_not_a_property(tmp_path):
-    import json
-    from pathlib import Path
-
-    from tests.hostile.hostile_helpers import run
-
-    case = Path(__file__).parent / "cases" / "zero-length-links-cartesian.toml"
-    status, _, err = run(["solve", str(case), "--quick", "-o", str(tmp_path / "out")])
-    assert status == 0, err
-    problem = json.loads((tmp_path / "out" / "results.json").read_text())["problems"][0]
-    findings = " ".join(problem["findings"])
-    assert "M_p is undefined everywhere" in findings
-    assert "isotropic at" not in findings and "nan" not in findings
-    assert problem["results"]["Mp"].startswith("undefined")
-    assert problem["results"]["isotropic"].startswith("does not exist")
