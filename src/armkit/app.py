@@ -19,23 +19,28 @@
 
 Exit status: 0 when every problem was solved; 2 when a problem failed on
 its input (an ``ArmkitError``); 1 when one failed internally (that wins over 2).
-For safety an existing DIR is replaced only when it is empty or an earlier armkit output
-(it holds ``results.json``), and never when it is the current directory or one above it.
+For safety an existing DIR is replaced only when it is empty or holds exactly what an
+earlier armkit run wrote (its ``.armkit-manifest.json``, see :mod:`armkit.outdir`), and
+never when it is the current directory or one above it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import errno
 import json
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 import time
 import traceback
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 from armkit.errors import (
     EXIT_BAD_INPUT,
@@ -46,13 +51,17 @@ from armkit.errors import (
     SpecError,
 )
 from armkit.kinds import Kind, SolveContext, get_kind
+from armkit.outdir import (
+    OutputDirectoryError,
+    check_target,
+    make_staging,
+    move_into_place,
+    os_error_text,
+    write_manifest,
+)
 from armkit.results import Figure, ProblemResult
 from armkit.spec import DEFAULT_SET, Spec, builtin_sets, load_spec, resolve_builtin
 from armkit.version import __version__
-
-
-class OutputDirectoryError(ArmkitError, ValueError):
-    """The output directory cannot be (re)placed safely."""
 
 
 def resolve_specs(names: Sequence[str]) -> list[str | Path]:
@@ -189,8 +198,122 @@ def _bad_input_lines(exc: SpecError | ModelError, source: str) -> tuple[str, str
     return f"{type(exc).__name__}: {message}", f"error: {source}: {message}"
 
 
+_WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EFBIG}
+
+
+PROBLEM_SECONDS = 1800.0
+"""Wall-clock budget of one problem in ``armkit solve`` [s] (``--allow-long``: none;
+``ARMKIT_PROBLEM_SECONDS`` overrides it). The spec-time limits make ``check`` refuse what
+is known to be long; this budget stops what they could not foresee."""
+
+
+class ProblemBudgetExceeded(BaseException):
+    """A problem ran past its time budget (a BaseException: no kind's handler swallows it)."""
+
+
+@contextlib.contextmanager
+def time_budget(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`ProblemBudgetExceeded` in the block after ``seconds`` (main thread only).
+
+    An outer ``SIGALRM`` timer that would fire first is left alone, and a later one is
+    restored afterwards (test runners use them too).
+    """
+    usable = (seconds is not None and hasattr(signal, "setitimer")
+              and threading.current_thread() is threading.main_thread())
+    if not usable:
+        yield
+        return
+    assert seconds is not None
+    outer, interval = signal.getitimer(signal.ITIMER_REAL)
+    if outer and outer <= seconds:
+        yield
+        return
+
+    def stop(signum, frame):
+        raise ProblemBudgetExceeded(f"stopped after its time budget of {seconds:g} s (the "
+                                    "derivation or simulation is larger than armkit's "
+                                    "limits foresaw): simplify the spec, or give "
+                                    "--allow-long to let it run")
+
+    previous = signal.signal(signal.SIGALRM, stop)
+    start = time.monotonic()
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        if outer:
+            left = outer - (time.monotonic() - start)
+            signal.setitimer(signal.ITIMER_REAL, max(left, 1e-3), interval)
+
+
+@contextlib.contextmanager
+def _numpy_overflows(found: list[str]) -> Iterator[None]:
+    """Record NumPy overflows and invalid operations (inf - inf) in the block, not warn."""
+    import numpy as np
+
+    previous = np.seterrcall(lambda kind, flag: found.append(kind))
+    try:
+        with np.errstate(over="call", invalid="call"):
+            yield
+    finally:
+        np.seterrcall(previous)
+
+
+def _first_infinite(value: Any, name: str) -> str | None:
+    """Return the name of the first infinite number in a result value, or None."""
+    import numpy as np
+
+    if isinstance(value, (float, np.floating)):
+        return name if np.isinf(value) else None
+    if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+        return name if np.isinf(value).any() else None
+    if isinstance(value, dict):
+        value = list(value.values())
+    if isinstance(value, (list, tuple)):
+        for item in value:
+            found = _first_infinite(item, name)
+            if found:
+                return found
+    return None
+
+
+def _refuse_overflowed(result: ProblemResult) -> None:
+    """After an overflow, an infinite result is the inputs' size, not a value: refuse it."""
+    for name, value in result.results.items():
+        if _first_infinite(value, name):
+            raise ModelError(f"result {name} overflowed to infinity: the spec's numbers are "
+                             "too large for double precision (scale them, e.g. other units)")
+
+
+def problem_budget(allow_long: bool) -> float | None:
+    """Return the per-problem budget [s]: none with ``--allow-long``."""
+    if allow_long:
+        return None
+    try:
+        return float(os.environ.get("ARMKIT_PROBLEM_SECONDS", PROBLEM_SECONDS))
+    except ValueError:
+        return PROBLEM_SECONDS
+
+
+def _internal_failure(exc: Exception, source: str) -> tuple[int, str, str]:
+    if os.environ.get("ARMKIT_DEBUG"):
+        traceback.print_exc()
+    text = f"internal failure: {type(exc).__name__}: {' '.join(str(exc).split())}"
+    return EXIT_INTERNAL, text, f"error: {source}: {text}"
+
+
+def _os_failure(exc: OSError, source: str) -> tuple[int, str, str]:
+    """Classify an OSError: a full disk or a read-only device is the user's, not a bug."""
+    if exc.errno not in _WRITE_ERRNOS:
+        return _internal_failure(exc, source)
+    text = f"cannot write the output ({os_error_text(exc)})"
+    return EXIT_BAD_INPUT, text, f"error: {source}: {text}"
+
+
 def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
-                   progress=None) -> Outcome:
+                   progress=None, budget: float | None = None) -> Outcome:
     """Solve a read spec with ``work`` as its output directory; never raises an ``Exception``.
 
     On success the result is checked for export (``results.json``) and for the report;
@@ -203,6 +326,7 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
     context = SolveContext(problem_id=pid, output_dir=work, quick=quick, progress=progress)
     start = time.perf_counter()
     spec = read.spec
+    overflows: list[str] = []  # NumPy overflows while solving (the inputs' size)
     missing = kind_unavailable(spec.kind)
     if missing:
         shutil.rmtree(work, ignore_errors=True)
@@ -210,7 +334,10 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
         return Outcome(_failed_result(spec, pid, text), 0.0, EXIT_INTERNAL,
                        f"error: {spec.source}: {text}")
     try:
-        result = solve_read(read, context)
+        with time_budget(budget), _numpy_overflows(overflows):
+            result = solve_read(read, context)
+        if "overflow" in overflows:
+            _refuse_overflowed(result)
         if not isinstance(result, ProblemResult):
             raise TypeError(f"solve returned {type(result).__name__}, expected ProblemResult")
         result = replace(result, id=pid, statement=result.statement or spec.statement,
@@ -219,17 +346,30 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
         problem_html(result, work)         # renderable, likewise
         problem_markdown(result, work)
         return Outcome(result, time.perf_counter() - start)
+    except OverflowError as exc:  # a Python float past 1.8e308: the inputs' size
+        code = EXIT_BAD_INPUT
+        text = (f"a value overflowed double precision ({' '.join(str(exc).split())}): the "
+                "spec's numbers are too large")
+        line = f"error: {spec.source}: {text}"
+    except ProblemBudgetExceeded as exc:  # a safety net: check could not foresee it
+        code, text = EXIT_BAD_INPUT, str(exc)
+        line = f"error: {spec.source}: {text}"
     except (SpecError, ModelError) as exc:  # bad input, found while solving
         code, text, line = EXIT_BAD_INPUT, *_bad_input_lines(exc, spec.source)
     except ArmkitError as exc:
         code, text = EXIT_BAD_INPUT, f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         line = f"error: {spec.source}: {text}"
-    except Exception as exc:  # a bug in a kind: report it, keep the other problems
-        if os.environ.get("ARMKIT_DEBUG"):
-            traceback.print_exc()
-        code = EXIT_INTERNAL
-        text = f"internal failure: {type(exc).__name__}: {' '.join(str(exc).split())}"
-        line = f"error: {spec.source}: {text}"
+    except OSError as exc:  # the output folder's device, or a bug
+        code, text, line = _os_failure(exc, spec.source)
+    except Exception as exc:  # a bug in a kind (or the inputs' size): report it, go on
+        code, text, line = _internal_failure(exc, spec.source)
+        if overflows or "must not contain infs or nans" in str(exc).lower():
+            # a matrix that overflowed (LinAlgError, ValueError): the inputs' size
+            code = EXIT_BAD_INPUT
+            text = (f"values became infinite while solving ({type(exc).__name__}: "
+                    f"{' '.join(str(exc).split())}): the spec's numbers are too large for "
+                    "double precision (scale them, e.g. other units)")
+            line = f"error: {spec.source}: {text}"
     shutil.rmtree(work, ignore_errors=True)
     return Outcome(_failed_result(spec, pid, text), time.perf_counter() - start, code, line)
 
@@ -255,46 +395,6 @@ def merge_work(result: ProblemResult, work: Path, staging: Path) -> ProblemResul
     return replace(result, figures=[
         replace(f, path=renamed.get(Path(f.path).as_posix(), f.path))
         if isinstance(f, Figure) else f for f in result.figures])
-
-
-# -------------------------------------------------------------------------------------------
-# the output directory
-# -------------------------------------------------------------------------------------------
-def check_target(target: Path) -> None:
-    """Raise :class:`OutputDirectoryError` unless ``target`` may be (re)placed."""
-    resolved = target.resolve()
-    cwd = Path.cwd().resolve()
-    if resolved == cwd or resolved in cwd.parents:
-        raise OutputDirectoryError(f"{target}: refusing to replace the current directory "
-                                   "or one above it (choose another -o DIR)")
-    if target.is_symlink() or (target.exists() and not target.is_dir()):
-        raise OutputDirectoryError(f"{target}: exists and is not a directory (choose another "
-                                   "-o DIR or remove it)")
-    if target.is_dir() and any(target.iterdir()) and not (target / "results.json").is_file():
-        raise OutputDirectoryError(f"{target}: exists, is not empty and is not an armkit "
-                                   "output (no results.json): refusing to replace it")
-
-
-def move_into_place(staging: Path, target: Path) -> None:
-    """Replace ``target`` by ``staging`` with renames (the old one is kept until done)."""
-    backup = None
-    if target.exists():
-        backup = target.parent / f".armkit-old-{os.getpid()}-{time.monotonic_ns()}"
-        os.rename(target, backup)
-    try:
-        os.rename(staging, target)
-    except OSError:
-        if backup is not None:
-            os.rename(backup, target)
-        raise
-    if backup is not None:
-        shutil.rmtree(backup, ignore_errors=True)
-
-
-def _umask_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o777 & ~mask
 
 
 def results_payload(results: Sequence[ProblemResult], meta=None) -> dict[str, Any]:
@@ -338,6 +438,26 @@ def write_results(results: list[ProblemResult], directory: Path, meta=None,
     render.write_reports(results, directory, meta)
 
 
+def _finish_output(staging: Path, target: Path, results: list[ProblemResult], meta,
+                   json_only: bool = False) -> None:
+    """Write the reports and the manifest into ``staging``, then move it onto ``target``.
+
+    ``json_only``: ``results.json`` (and the manifest) only, no figures.
+    """
+    try:
+        shutil.rmtree(staging / ".work", ignore_errors=True)
+        if json_only:
+            shutil.rmtree(staging / "figures", ignore_errors=True)
+        else:
+            (staging / "figures").mkdir(exist_ok=True)
+        write_results(results, staging, meta, json_only)
+        write_manifest(staging, __version__)
+    except OSError as exc:
+        raise OutputDirectoryError(f"{target}: cannot write the output ({os_error_text(exc)}); "
+                                   "the previous one is unchanged") from None
+    move_into_place(staging, target)
+
+
 def report_meta(names: Sequence[str], specs: Sequence[Spec], quick: bool, durations: dict):
     """Return the report header for what was asked: a built-in set, one spec, or several."""
     from armkit.report.document import ReportMeta, meta_for_set
@@ -370,10 +490,11 @@ class _QuietDisplay:
 
 
 def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool = False,
-                  json_only: bool = False) -> int:
+                  json_only: bool = False, allow_long: bool = False) -> int:
     """``armkit solve``: solve everything in a staging directory, then move it into place.
 
-    ``json_only``: write ``results.json`` only and print nothing but errors (for scripts).
+    ``json_only``: write ``results.json`` only and print nothing but errors (for scripts);
+    ``allow_long``: no time budget per problem.
     """
     from armkit.report.terminal import ProgressDisplay, print_summary
 
@@ -384,12 +505,10 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
         return EXIT_BAD_INPUT
     specs = [r.spec for r in reads]
     target = Path(output)
-    check_target(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".armkit-staging-", dir=target.parent))
+    check_target(target, [s.path for s in specs if s.path is not None])
+    staging = make_staging(target)
     outcomes: list[Outcome] = []
     try:
-        os.chmod(staging, _umask_mode())
         taken: set[str] = set()
         display: _QuietDisplay | ProgressDisplay = (
             _QuietDisplay() if json_only else ProgressDisplay(len(specs)))
@@ -399,20 +518,15 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
                 display.start(pid, read.spec.title)
                 work = staging / ".work" / pid
                 outcome = solve_isolated(read, pid, work, quick=quick,
-                                         progress=getattr(display, "task", None))
+                                         progress=getattr(display, "task", None),
+                                         budget=problem_budget(allow_long))
                 if not outcome.result.error:
                     outcome = replace(outcome, result=merge_work(outcome.result, work, staging))
                 display.finish(outcome.result, outcome.seconds)
                 outcomes.append(outcome)
-        shutil.rmtree(staging / ".work", ignore_errors=True)
-        if json_only:
-            shutil.rmtree(staging / "figures", ignore_errors=True)
-        else:
-            (staging / "figures").mkdir(exist_ok=True)
-        results = [o.result for o in outcomes]
-        durations = {o.result.id: o.seconds for o in outcomes}
-        write_results(results, staging, report_meta(names, specs, quick, durations), json_only)
-        move_into_place(staging, target)
+        _finish_output(staging, target, [o.result for o in outcomes],
+                       report_meta(names, specs, quick, {o.result.id: o.seconds
+                                                         for o in outcomes}), json_only)
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)

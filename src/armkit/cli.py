@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="spec files or built-in names (default: exam-2020-09-11)")
     solve.add_argument("-o", "--output", default="armkit-out", metavar="DIR",
                        help="output directory (default: armkit-out)")
+    solve.add_argument("--allow-long", action="store_true",
+                       help="no time budget per problem (default 1800 s)")
     solve.add_argument("--quick", action="store_true",
                        help="shorten simulations and sweeps for a fast look")
     solve.add_argument("--json-only", action="store_true",
@@ -88,8 +90,15 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--store", default="armkit-sweep.sqlite", metavar="FILE",
                        help="SQLite file for the results (default: armkit-sweep.sqlite)")
     sweep.add_argument("--resume", action="store_true", help="compute only what is missing")
+    sweep.add_argument("--overwrite", action="store_true",
+                       help="delete this sweep's stored rows and compute them again")
     sweep.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="worker processes (default: the CPU count)")
+                       help="worker processes (default: the CPU count; at most that "
+                       "unless --force)")
+    sweep.add_argument("--force", action="store_true",
+                       help="allow more --workers than CPUs")
+    sweep.add_argument("--allow-long", action="store_true",
+                       help="run a sweep whose work estimate is over the limit")
     sweep.add_argument("--quick", action="store_true",
                        help="the spec's short sweep (quick_episodes)")
 
@@ -118,7 +127,7 @@ def _run(args: argparse.Namespace) -> int:
         from armkit.app import solve_command
 
         return solve_command(args.specs, output=args.output, quick=args.quick,
-                             json_only=args.json_only)
+                             json_only=args.json_only, allow_long=args.allow_long)
     if command == "list":
         from armkit.app import list_command
 

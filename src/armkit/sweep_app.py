@@ -8,12 +8,15 @@ and reported by :mod:`armkit.cli`).
 
 from __future__ import annotations
 
+import math
+import os
 import sys
 from typing import Any, Mapping
 
 from armkit.errors import SpecError
 from armkit.kinds.obstacle_avoidance import read_scenario
 from armkit.sim.avoidance import MAX_EPISODES, SweepStore, format_table, run_sweep
+from armkit.sim.avoidance.scenario import SWEEP_WORK_LIMIT, work_estimate
 from armkit.spec import load_spec
 
 
@@ -47,6 +50,46 @@ def _progress_factory(console):
     return progress, start
 
 
+def _check_workers(workers: int | None, force: bool) -> None:
+    cpus = os.cpu_count() or 1
+    if workers is None:
+        return
+    if workers < 1:
+        raise SpecError(f"--workers must be at least 1, got {workers}")
+    if workers > cpus and not force:
+        raise SpecError(f"--workers {workers} is more than the {cpus} CPUs of this machine "
+                        "(each worker holds its own copy of the simulation; add --force to "
+                        "run them anyway)")
+    if workers > 256:
+        raise SpecError(f"--workers must be at most 256, got {workers}")
+
+
+def _run(scenario, store, episodes, source, args, start, progress):
+    """Run the sweep; on Ctrl-C stop at once (one line, exit 130, no worker left)."""
+    # multiprocessing's tracker would warn about the semaphores of a pool left by Ctrl-C
+    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
+    if quiet not in os.environ.get("PYTHONWARNINGS", ""):
+        os.environ["PYTHONWARNINGS"] = ",".join(
+            w for w in (os.environ.get("PYTHONWARNINGS", ""), quiet) if w)
+    try:
+        return run_sweep(scenario, store, episodes=episodes, source=source,
+                         engine=args.engine, workers=args.workers, scheduler=args.scheduler,
+                         resume=args.resume, overwrite=getattr(args, "overwrite", False),
+                         progress=start)
+    except KeyboardInterrupt:
+        if args.workers == 1 and args.engine == "local":
+            raise  # no worker processes: the usual exit path is quick
+        # the workers are killed already; a pool's or cluster's threads must not delay the
+        # exit (Python joins them at exit): every committed chunk is in the store
+        progress.stop()
+        store.close()
+        print("error: interrupted (every committed chunk is kept: rerun with --resume)",
+              file=sys.stderr)
+        sys.stderr.flush()
+        sys.stdout.flush()
+        os._exit(130)
+
+
 def sweep_command(args: Any) -> int:
     """Run ``armkit sweep`` with the parsed ``args``; return the exit status."""
     from rich.console import Console
@@ -54,20 +97,28 @@ def sweep_command(args: Any) -> int:
 
     if args.episodes is not None and not 1 <= args.episodes <= MAX_EPISODES:
         raise SpecError(f"--episodes must be between 1 and {MAX_EPISODES}, got {args.episodes}")
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        raise SpecError(f"--workers must be between 1 and 256, got {args.workers}")
+    _check_workers(args.workers, getattr(args, "force", False))
+    if args.resume and getattr(args, "overwrite", False):
+        raise SpecError("--resume and --overwrite exclude each other (keep the stored rows, "
+                        "or delete them)")
     if args.scheduler and args.engine != "dask":
         raise SpecError("--scheduler needs --engine dask")
     spec = load_spec(args.spec)
     scenario = read_scenario(spec)
     episodes = args.episodes or (scenario.quick_episodes if args.quick else scenario.episodes)
+    work = work_estimate(scenario.T, scenario.dt, scenario.sensor.rays,
+                         len(scenario.controllers), episodes)
+    if work > SWEEP_WORK_LIMIT and not getattr(args, "allow_long", False):
+        raise SpecError(f"{spec.source}: this sweep would take {work:.3g} ray-steps (episodes "
+                        f"{episodes} x T/dt {math.ceil(scenario.T / scenario.dt)} x rays "
+                        f"{scenario.sensor.rays} x controllers {len(scenario.controllers)}; "
+                        f"at most {SWEEP_WORK_LIMIT:.0e} without --allow-long): add "
+                        "--allow-long to run it knowingly (it is resumable), or fewer episodes")
     console = Console(stderr=True)
     progress, start = _progress_factory(console)
     store = SweepStore(args.store)
     try:
-        report = run_sweep(scenario, store, episodes=episodes, source=spec.source,
-                           engine=args.engine, workers=args.workers, scheduler=args.scheduler,
-                           resume=args.resume, progress=start)
+        report = _run(scenario, store, episodes, spec.source, args, start, progress)
     finally:
         progress.stop()
         store.close()

@@ -91,3 +91,15 @@ def figure_style() -> Iterator[None]:
 
     with matplotlib.style.context(FIGURE_STYLE):
         yield
+def mpl_text(text: str) -> str:
+    r"""Return user text for a Matplotlib label or title, shown literally.
+
+    Matplotlib reads ``$...$`` as mathtext (and fails on an unbalanced ``$``); a
+    controller label such as ``cost $5`` must print as written.
+
+    Examples
+    --------
+    >>> mpl_text("cost $5")
+    'cost \$5'
+    """
+    return str(text).replace("$", r"\$")

@@ -9,6 +9,8 @@ what was received.
 from __future__ import annotations
 
 import copy
+import errno
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -197,10 +199,10 @@ class Spec:
 # -------------------------------------------------------------------------------------------
 # loading
 # -------------------------------------------------------------------------------------------
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")  # used with fullmatch: "$" would allow "pi\n"
 RESERVED = {"pi", "t"} | set(FUNCTIONS)
 """Names a user symbol may not take (besides :data:`_RESERVED_PATTERN`)."""
-_RESERVED_PATTERN = re.compile(r"^(d{0,2}q\d+|[uvZ]\d+)$")
+_RESERVED_PATTERN = re.compile(r"(d{0,2}q\d+|[uvZ]\d+)")
 
 
 def _locate(lines: Mapping[Key, int], keys: Key) -> int | None:
@@ -218,10 +220,10 @@ def _declare_symbols(source: str, data: dict, lines: Mapping[Key, int]
         return cls(message, source, _locate(lines, keys))
 
     def check_name(keys: Key, name: Any) -> str:
-        if not isinstance(name, str) or not _NAME.match(name):
+        if not isinstance(name, str) or not _NAME.fullmatch(name):
             raise fail(keys, f"symbol name {clip(repr(name))} is not a valid name (expected "
                        "letters, digits and '_', starting with a letter)")
-        if name in RESERVED or _RESERVED_PATTERN.match(name):
+        if name in RESERVED or _RESERVED_PATTERN.fullmatch(name):
             raise fail(keys, f"symbol name {name!r} is reserved (joint variables q1.., dq1.., "
                        "ddq1.., image coordinates u1.., v1.., Z1.., time t, pi and function "
                        "names)")
@@ -447,6 +449,19 @@ def _check_top_level(data: dict[str, Any], kind: str,
             raise fail((key,), f"'{key}' must be a string, got {kind_of(data[key])}")
 
 
+def _broken_link(path: Path) -> str:
+    """Describe a symbolic link that leads nowhere: a loop, or a missing target."""
+    try:
+        path.resolve(strict=True)
+    except RuntimeError:
+        return "is a symbolic link in a loop (expected a TOML spec file)"
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            return "is a symbolic link in a loop (expected a TOML spec file)"
+    return (f"is a symbolic link to {os.readlink(path)!r}, which does not exist (expected "
+            "a TOML spec file)")
+
+
 def load_spec(path_or_name: str | Path) -> Spec:
     """Load a spec file, or a built-in problem such as ``exam-2020-09-11/ex3``.
 
@@ -469,6 +484,8 @@ def load_spec(path_or_name: str | Path) -> Spec:
         elif builtin is not None:
             raise SpecError(f"{source!r} is a problem set, not one problem (expected a spec "
                             "file or a problem name, see 'armkit list')", source)
+        elif path.is_symlink() and not path.exists():
+            raise SpecError(_broken_link(path), source)
         elif path.is_dir():
             raise SpecError("is a directory (expected a TOML spec file)", source)
         elif path.exists():
@@ -484,6 +501,8 @@ def load_spec(path_or_name: str | Path) -> Spec:
     if len(raw) > MAX_SPEC_BYTES:
         raise SpecError(f"file too large (expected a spec of at most {MAX_SPEC_BYTES} bytes)",
                         source)
+    if raw.startswith((b"\xff\xfe\x00\x00", b"\x00\x00\xfe\xff")):
+        raise SpecError("file is UTF-32 text (expected UTF-8)", source, 1)
     if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
         raise SpecError("file is UTF-16 text (expected UTF-8)", source, 1)
     try:

@@ -26,6 +26,7 @@ from armkit.display import RichDisplay
 from armkit.errors import ArmkitError
 from armkit.sim.avoidance.episodes import simulate_batch
 from armkit.sim.avoidance.metrics import EpisodeMetrics, aggregate
+from armkit.sim.avoidance.processes import die_with_parent, kill_processes
 from armkit.sim.avoidance.scenario import Scenario, sample_obstacles
 from armkit.sim.avoidance.store import SweepStore, sweep_id
 
@@ -100,22 +101,52 @@ def _run_local(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[C
     pending = list(chunks)
     failures = 0
     while pending:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                                   initializer=die_with_parent, initargs=(os.getpid(),))
         try:
-            with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-                futures = {pool.submit(run_chunk, scenario, c): c for c in pending}
-                while futures:
-                    finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        chunk = futures.pop(future)
-                        _store_result(store, sweep, future.result())
-                        pending.remove(chunk)
-                        advance(len(chunk.episodes))
+            futures = {pool.submit(run_chunk, scenario, c): c for c in pending}
+            while futures:
+                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    chunk = futures.pop(future)
+                    _store_result(store, sweep, future.result())
+                    pending.remove(chunk)
+                    advance(len(chunk.episodes))
         except BrokenProcessPool:
+            pool.shutdown(wait=True)
             failures += 1
             if failures > retries:
                 raise SweepError(f"the worker pool broke {failures} times; "
                                  f"{len(pending)} chunks are missing (rerun with --resume)"
                                  ) from None
+        except BaseException:  # Ctrl-C or an error: stop the workers now, not after a chunk
+            # the pool's own processes (CPython keeps them in ``_processes``), else every
+            # spawned child of this process
+            own = list(getattr(pool, "_processes", None) or {}) or _child_pids()
+            kill_processes(own)
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        else:
+            pool.shutdown(wait=True)
+
+
+def _child_pids() -> list[int]:
+    """Return the process ids of this process's spawned workers (not the tracker)."""
+    import psutil
+
+    try:
+        children = psutil.Process().children()
+    except psutil.Error:
+        return []
+    found = []
+    for child in children:
+        try:
+            command = " ".join(child.cmdline())
+            if "spawn_main" in command and "resource_tracker" not in command:
+                found.append(child.pid)
+        except psutil.Error:
+            continue
+    return found
 
 
 def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Chunk],
@@ -129,9 +160,15 @@ def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Ch
     else:
         cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
                                processes=processes, dashboard_address=None,
-                               silence_logs=40)
+                               silence_logs=50)
         client = Client(cluster)
+    pids: list[int] = []
     try:
+        if cluster is not None and processes:
+            from armkit.sim.avoidance.dask_watch import ParentWatch
+
+            client.register_plugin(ParentWatch(os.getpid()))
+            pids = list(client.run(os.getpid).values())
         shared = client.scatter(scenario, broadcast=True)
         futures = [client.submit(run_chunk, shared, c, pure=False, retries=3) for c in chunks]
         for future in as_completed(futures):
@@ -139,10 +176,32 @@ def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Ch
             _store_result(store, sweep, result)
             advance(len(result.chunk.episodes))
             future.release()
-    finally:
-        client.close()
+    except KeyboardInterrupt:  # Ctrl-C: our workers go now; closing the cluster takes seconds
+        if cluster is not None and processes:
+            kill_processes(pids + _child_pids())
+        raise
+    except BaseException:
+        _close_quietly(client, cluster)
+        raise
+    _close_quietly(client, cluster)
+
+
+def _close_quietly(client, cluster) -> None:
+    import logging
+
+    quiet = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    levels = [logger.level for logger in quiet]
+    for logger in quiet:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        client.close(timeout=2)
         if cluster is not None:
-            cluster.close()
+            cluster.close(timeout=2)
+    except Exception:  # the workers were killed: closing may complain, nothing is lost
+        pass
+    finally:
+        for logger, level in zip(quiet, levels, strict=True):
+            logger.setLevel(level)
 
 
 @dataclass(frozen=True)
@@ -159,7 +218,7 @@ class SweepReport(RichDisplay):
 
 def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: str = "",
               engine: Engine = "local", workers: int | None = None,
-              scheduler: str | None = None, resume: bool = False,
+              scheduler: str | None = None, resume: bool = False, overwrite: bool = False,
               chunk_size: int | None = None, processes: bool = True,
               progress: Callable[[int], Progress] | None = None) -> SweepReport:
     """Run (or resume) a sweep of ``episodes`` episodes for every controller.
@@ -176,8 +235,11 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
     scheduler : str, optional
         Address of an existing Dask scheduler (engine ``dask``).
     resume : bool
-        Keep the rows already stored and compute only the missing ones; otherwise the
-        sweep's rows are deleted first.
+        Keep the rows already stored and compute only the missing ones.
+    overwrite : bool
+        Delete the sweep's stored rows first. Without ``resume`` or ``overwrite`` a sweep
+        that already has rows in the store is refused (:class:`SweepError`): committed
+        rows are never deleted silently.
     chunk_size : int, optional
         Episodes per chunk (default: the spec's ``[sweep] chunk``, smaller if that leaves
         workers idle).
@@ -189,25 +251,38 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
     Returns
     -------
     SweepReport
+
+    Raises
+    ------
+    StoreBusyError
+        Another process is writing the store.
     """
     sweep = sweep_id(scenario)
-    store.register(sweep, scenario, source)
-    if not resume:
-        store.delete(sweep)
-    workers = workers or os.cpu_count() or 1
-    size = chunk_size or max(1, min(scenario.chunk, -(-episodes // max(1, 2 * workers))))
-    chunks = plan(store, sweep, scenario, episodes, size)
-    total = sum(len(c.episodes) for c in chunks)
-    advance = progress(total) if progress is not None else (lambda n: None)
-    start = time.perf_counter()
-    if chunks:
-        if engine == "local":
-            _run_local(store, sweep, scenario, chunks, workers, advance)
-        elif engine == "dask":
-            _run_dask(store, sweep, scenario, chunks, workers, advance, scheduler, processes)
-        else:
-            raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
-    seconds = time.perf_counter() - start
+    with store.writer(sweep, episodes):
+        stored = store.count(sweep)
+        if stored and not (resume or overwrite):
+            raise SweepError(
+                f"{store.path}: already holds {stored} rows of this sweep ({sweep}, the same "
+                "spec and seed): add --resume to keep them and compute only what is missing, "
+                "--overwrite to delete and recompute them, or use another --store")
+        store.register(sweep, scenario, source)
+        if overwrite:
+            store.delete(sweep)
+        workers = workers or os.cpu_count() or 1
+        size = chunk_size or max(1, min(scenario.chunk, -(-episodes // max(1, 2 * workers))))
+        chunks = plan(store, sweep, scenario, episodes, size)
+        total = sum(len(c.episodes) for c in chunks)
+        advance = progress(total) if progress is not None else (lambda n: None)
+        start = time.perf_counter()
+        if chunks:
+            if engine == "local":
+                _run_local(store, sweep, scenario, chunks, workers, advance)
+            elif engine == "dask":
+                _run_dask(store, sweep, scenario, chunks, workers, advance, scheduler,
+                          processes)
+            else:
+                raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
+        seconds = time.perf_counter() - start
     summary = summarize(store, sweep, scenario, episodes)
     return SweepReport(sweep, episodes, total, seconds, summary, store.count(sweep))
 
