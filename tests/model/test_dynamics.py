@@ -153,9 +153,12 @@ def test_energy_is_conserved_without_torque():
     assert max(E) - min(E) < 1e-6 * max(1.0, abs(E[0]))
 
 
-@pytest.mark.parametrize("bad_mass", [-1.0, 0.0])
-def test_nonphysical_mass_rejected(bad_mass):
+def test_negative_mass_rejected_massless_link_noted():
     from armkit.errors import PhysicalValueError
 
-    with pytest.raises(PhysicalValueError, match="mass must be > 0"):
-        planar_chain([PlanarLink("R", 1, 0.5, bad_mass, 0.1)])
+    with pytest.raises(PhysicalValueError, match="mass must be >= 0, got -1"):
+        planar_chain([PlanarLink("R", 1, 0.5, -1.0, 0.1)])
+    massless = planar_chain([PlanarLink("R", 1, 0.5, 0, sp.Rational(1, 10))])
+    assert massless.notes == ("[[robot.planar]] row 1: the link is massless (mass = 0), "
+                              "an idealization.",)
+    assert derive_dynamics(massless).M == sp.Matrix([[sp.Rational(1, 10)]])

@@ -43,14 +43,14 @@ def test_two_forms_rejected_with_line():
 
 def test_negative_mass_located():
     s = spec('[[robot.planar]]\njoint = "R"\nlength = 1\nmass = -2\n')
-    with pytest.raises(PhysicalValueError, match=r"mass must be > 0") as info:
+    with pytest.raises(PhysicalValueError, match=r"mass must be >= 0") as info:
         robot_from_spec(s)
     assert info.value.line == 6  # the line of the mass key itself
 
 
 def test_negative_mass_through_params():
     s = spec('[params]\nm = -1.0\n[[robot.planar]]\njoint = "R"\nlength = 1\nmass = "m"\n')
-    with pytest.raises(PhysicalValueError, match="mass must be > 0, got -1"):
+    with pytest.raises(PhysicalValueError, match="mass must be >= 0, got -1"):
         robot_from_spec(s)
 
 
@@ -59,8 +59,18 @@ def test_non_psd_and_triangle_inequality():
     with pytest.raises(PhysicalValueError, match="positive semidefinite"):
         robot_from_spec(bad)
     triangle = spec('[[robot.dh]]\njoint = "R"\nmass = 1\ninertia = [0.1, 0.1, 1.0]\n')
-    with pytest.raises(PhysicalValueError, match="triangle inequality"):
-        robot_from_spec(triangle)
+    notes = robot_from_spec(triangle).notes
+    assert len(notes) == 1 and notes[0].startswith(
+        "[[robot.dh]] row 1: the principal moments 0.1, 0.1, 1 kg m² break the triangle "
+        "inequality (0.1 + 0.1 < 1")
+
+
+def test_exact_zero_inertia_never_refused_through_rounding():
+    # 1e-300 * 1e-300 underflows; a product of rotations gives -1.2e-122 for an exact zero
+    s = spec('[[robot.planar]]\njoint = "R"\nlength = 1\nmass = 0\n'
+             'inertia = "0.35 * cos(pi/2)^2 - 1.21e-122"\n')
+    robot = robot_from_spec(s)
+    assert robot.notes[0].endswith("massless (mass = 0), an idealization.")
 
 
 def test_negative_length_rejected():

@@ -19,7 +19,7 @@ import sympy as sp
 
 from armkit.errors import ModelError
 from armkit.model.compact import numeric_chain_dynamics
-from armkit.model.equations import EquationsOfMotion, SkewCheck
+from armkit.model.equations import EquationsOfMotion, SkewCheck, with_drive
 from armkit.model.kinematics import point_jacobian
 from armkit.model.phasor import Phasors, TrigSeries
 from armkit.model.robot import Robot
@@ -62,9 +62,8 @@ def _finish(expr: sp.Expr, form: str) -> sp.Expr:
     return expr
 
 
-@lru_cache(maxsize=64)
-def derive_dynamics(robot: Robot) -> EquationsOfMotion:
-    """Derive M, c, S, g and the energies of ``robot`` (cached per model).
+def derive_rigid_dynamics(robot: Robot) -> EquationsOfMotion:
+    """Derive M, c, S, g and the energies of ``robot``'s links (no drive train).
 
     Planar chains come out in textbook-compact form by construction (trigonometric
     series, :class:`~armkit.model.phasor.TrigSeries`), each entry of M either collected
@@ -294,4 +293,20 @@ def _planar_potential(robot: Robot, phasors: list[Phasors]) -> TrigSeries:
     return potential
 
 
-__all__ = ["EquationsOfMotion", "SkewCheck", "derive_dynamics"]
+@lru_cache(maxsize=64)
+def derive_dynamics(robot: Robot) -> EquationsOfMotion:
+    r"""Derive M, c, S, g, the energies and the friction of ``robot`` (cached per model).
+
+    The links' model of :func:`derive_rigid_dynamics`, with the drive train of
+    ``robot.drive`` added (:func:`armkit.model.equations.with_drive`: :math:`M + B_m`, the
+    friction :math:`F_v \dot q + F_s\,\mathrm{sgn}(\dot q)` in :math:`u`).
+
+    Raises
+    ------
+    ModelError
+        When the robot has no inertial data.
+    """
+    return with_drive(derive_rigid_dynamics(robot), robot.drive)
+
+
+__all__ = ["EquationsOfMotion", "SkewCheck", "derive_dynamics", "derive_rigid_dynamics"]

@@ -17,6 +17,7 @@ from typing import Literal, Mapping, Sequence
 import sympy as sp
 
 from armkit.errors import ModelError, PhysicalValueError
+from armkit.model.drive import DriveTrain
 from armkit.model.phasor import Phasors
 from armkit.model.symbols import as_expr, joint_symbols, t
 from armkit.symbolic.types import IM
@@ -82,6 +83,11 @@ class Robot:
         Named points (``"joint1"``.., ``"tip"``), each (3, 1).
     params : mapping of sympy.Symbol to float
         Numeric values of parameters (symbols not listed stay symbolic).
+    drive : DriveTrain, optional
+        Rotor inertias, gear ratios and joint friction (:mod:`armkit.model.drive`).
+    notes : tuple of str
+        Plain-language statements about the data (a massless link, an inertia tensor that
+        breaks the triangle inequality), reported as findings.
     """
 
     name: str
@@ -98,6 +104,8 @@ class Robot:
     params: Mapping[sp.Symbol, float] = field(default_factory=dict)
     tip_phasors: Phasors | None = None
     inertial: bool = True
+    drive: DriveTrain | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -122,6 +130,8 @@ class Robot:
             for item in (body.mass, body.inertia, body.com):
                 found |= item.free_symbols
         found |= self.tip.free_symbols | self.gravity.free_symbols
+        if self.drive is not None:
+            found |= self.drive.free_symbols
         return found - set(self.q)
 
     def variables(self) -> dict[str, sp.Symbol]:
@@ -138,34 +148,55 @@ class Robot:
 # ------------------------------------------------------------------------------------------
 # physical checks
 # ------------------------------------------------------------------------------------------
+ROUNDING_ALLOWANCE = 1e-12
+"""A numeric mass, length or planar inertia at least this far below zero is refused [SI];
+closer to zero it is rounding of an exact zero (e.g. ``-1.21e-122`` from a rotated tensor)
+and is taken as zero."""
+
+
 def _numeric_value(expr: sp.Expr, params: Mapping[sp.Symbol, float]) -> float | None:
     value = as_expr(expr).subs(dict(params)) if params else as_expr(expr)
     if value.free_symbols:
         return None
+    if value.is_zero:
+        return 0.0
     try:
-        return float(value)
+        number = float(value)
     except TypeError:
         return None
+    return 0.0 if abs(number) < ROUNDING_ALLOWANCE else number
 
 
-def check_mass(mass: sp.Expr, params: Mapping, where: str) -> None:
-    """Raise :class:`PhysicalValueError` unless the mass is positive (when numeric)."""
+def check_mass(mass: sp.Expr, params: Mapping, where: str) -> str | None:
+    """Raise :class:`PhysicalValueError` when the mass is negative (when numeric).
+
+    A massless link is a legal idealization (published data sets use it, e.g. link 1 of the
+    Robotics Toolbox's Puma 560): the returned note says so; ``None`` otherwise.
+    """
     value = _numeric_value(mass, params)
-    if value is not None and not value > 0:
-        raise PhysicalValueError(f"{where}: mass must be > 0, got {value:g}")
-    if value is None and as_expr(mass).is_positive is False:
-        raise PhysicalValueError(f"{where}: mass must be > 0, got {mass}")
+    if value is not None and value < 0:
+        raise PhysicalValueError(f"{where}: mass must be >= 0, got {value:g}")
+    if value is None and as_expr(mass).is_negative:
+        raise PhysicalValueError(f"{where}: mass must be >= 0, got {mass}")
+    if value == 0:
+        return f"{where}: the link is massless (mass = 0), an idealization."
+    return None
 
 
-def check_inertia(tensor: sp.Matrix, params: Mapping, where: str) -> None:
-    """Raise unless the inertia tensor is symmetric, PSD and obeys the triangle inequality."""
+def check_inertia(tensor: sp.Matrix, params: Mapping, where: str) -> str | None:
+    """Raise unless the inertia tensor is symmetric and positive semidefinite.
+
+    A tensor whose principal moments break the triangle inequality (no rigid body has it,
+    but published data sets do: the Toolbox's Puma 560 links 1 and 3) is accepted: the
+    returned note names the row and the inequality; ``None`` otherwise.
+    """
     import numpy as np
 
     if tensor != tensor.T:
         raise PhysicalValueError(f"{where}: inertia tensor must be symmetric")
     values = [_numeric_value(e, params) for e in tensor]
     if any(v is None for v in values):
-        return
+        return None
     matrix = np.array(values, dtype=float).reshape(3, 3)
     eig = np.linalg.eigvalsh(matrix)
     scale = max(1e-12, float(np.abs(eig).max()))
@@ -173,15 +204,19 @@ def check_inertia(tensor: sp.Matrix, params: Mapping, where: str) -> None:
         raise PhysicalValueError(
             f"{where}: inertia tensor must be positive semidefinite (eigenvalues "
             f"{', '.join(f'{e:.4g}' for e in eig)})")
-    a, b, c = sorted(eig)
+    a, b, c = sorted(float(e) for e in eig)
     if a + b < c - 1e-9 * scale:
-        raise PhysicalValueError(
-            f"{where}: principal moments {a:.4g}, {b:.4g}, {c:.4g} violate the triangle "
-            "inequality (each must be at most the sum of the other two)")
+        return (f"{where}: the principal moments {a:.4g}, {b:.4g}, {c:.4g} kg m² break the "
+                f"triangle inequality ({a:.4g} + {b:.4g} < {c:.4g}: no rigid body has this "
+                "tensor); accepted as given.")
+    return None
 
 
 def check_nonnegative(value: sp.Expr, params: Mapping, where: str) -> None:
-    """Raise when a numeric length (or planar inertia) is negative."""
+    """Raise when a numeric length (or planar inertia) is negative.
+
+    Values within :data:`ROUNDING_ALLOWANCE` of zero are zero.
+    """
     number = _numeric_value(value, params)
     if number is not None and number < 0:
         raise PhysicalValueError(f"{where} must be >= 0, got {number:g}")
@@ -270,11 +305,18 @@ def planar_chain(links: Sequence[PlanarLink], *, gravity: Sequence = (0, 0),
     q, _, _ = joint_symbols(n)
     bodies, frames, points, origin = _planar_links(links, q, params)
     g = sp.Matrix([*gravity, 0]) if len(gravity) == 2 else sp.Matrix(gravity)
+    notes = _notes(check_mass(lk.mass, params, f"[[robot.planar]] row {i + 1}")
+                   for i, lk in enumerate(links))
     return Robot(name=name, form="planar", q=q, joint_types=tuple(lk.joint for lk in links),
                  bodies=tuple(bodies), frames=tuple(frames), tip=frames[-1][:3, 3],
                  tip_rotation=_im(frames[-1][:3, :3]), gravity=_im(g), planar=True,
                  points=MappingProxyType(points), params=MappingProxyType(params),
-                 tip_phasors=origin)
+                 tip_phasors=origin, notes=notes)
+
+
+def _notes(found) -> tuple[str, ...]:
+    """Return the notes of the physical checks that returned one."""
+    return tuple(note for note in found if note)
 
 
 def _planar_links(links: Sequence[PlanarLink], q: Sequence[sp.Symbol],
@@ -360,13 +402,14 @@ def dh_chain(links: Sequence[DHLink], *, tool: Sequence = (0, 0, 0),
     transform = sp.eye(4)
     frames = [_im(transform)]
     z_axes, bodies, points = [], [], {"joint1": _im(sp.zeros(3, 1))}
+    notes: list[str | None] = []
     for i, link in enumerate(links):
         where = f"[[robot.dh]] row {i + 1}"
         if link.joint not in ("R", "P"):
             raise ModelError(f"{where}: joint must be 'R' or 'P', got {link.joint!r}")
-        check_mass(link.mass, params, where)
+        notes.append(check_mass(link.mass, params, where))
         inertia = sp.Matrix(link.inertia)
-        check_inertia(inertia, params, where)
+        notes.append(check_inertia(inertia, params, where))
         z_axes.append(transform[:3, 2])
         theta = link.theta + (q[i] if link.joint == "R" else 0)
         d = link.d + (q[i] if link.joint == "P" else 0)
@@ -389,7 +432,7 @@ def dh_chain(links: Sequence[DHLink], *, tool: Sequence = (0, 0, 0),
                  bodies=tuple(bodies), frames=tuple(frames), tip=_im(tip),
                  tip_rotation=_im(transform[:3, :3]), gravity=_im(sp.Matrix(gravity)),
                  planar=planar, points=MappingProxyType(points),
-                 params=MappingProxyType(params))
+                 params=MappingProxyType(params), notes=_notes(notes))
 
 
 # ------------------------------------------------------------------------------------------
@@ -417,10 +460,10 @@ def planar_bodies(q: Sequence[sp.Symbol], bodies: Sequence[PlanarBody], tip: Seq
     params = dict(params or {})
     q = tuple(q)
     n = len(q)
-    built, points = [], {}
+    built, points, notes = [], {}, []
     for i, body in enumerate(bodies):
         where = f"[[robot.bodies]] row {i + 1}"
-        check_mass(body.mass, params, where)
+        notes.append(check_mass(body.mass, params, where))
         check_nonnegative(body.inertia, params, f"{where}: inertia")
         angle = as_expr(body.angle)
         com = sp.Matrix([body.com[0], body.com[1], 0])
@@ -437,4 +480,4 @@ def planar_bodies(q: Sequence[sp.Symbol], bodies: Sequence[PlanarBody], tip: Seq
     return Robot(name=name, form="bodies", q=q, joint_types=tuple(joint_types),
                  bodies=tuple(built), frames=(), tip=_im(tip_xyz), tip_rotation=_im(sp.eye(3)),
                  gravity=_im(g), planar=True, points=MappingProxyType(points),
-                 params=MappingProxyType(params))
+                 params=MappingProxyType(params), notes=_notes(notes))

@@ -26,7 +26,7 @@ derivation modules, :data:`DERIVATION_MODULES`, so an edited derivation never re
 stale entry)."""
 
 DERIVATION_MODULES = ("dynamics.py", "compact.py", "phasor.py", "simplify.py", "robot.py",
-                      "kinematics.py")
+                      "kinematics.py", "drive.py", "equations.py")
 
 SLOW_DERIVATION_S = 0.5
 """Derivations at least this slow [s] are stored on disk by :func:`cached_dynamics`."""
@@ -63,6 +63,8 @@ def content_key(robot, *extra: str) -> str:
     for body in robot.bodies:
         parts += [sp.srepr(x) for x in (body.mass, body.inertia, body.com, body.rotation,
                                         body.angular_jacobian)]
+    if robot.drive is not None:
+        parts.append(robot.drive.key())
     parts += [f"{sp.srepr(k)}={float(v)!r}"
               for k, v in sorted(robot.params.items(), key=lambda kv: str(kv[0]))]
     for part in (*parts, *extra):
@@ -108,7 +110,8 @@ def cached_dynamics(robot, *, min_seconds: float = SLOW_DERIVATION_S):
     eom = derive_dynamics(robot)
     if time.perf_counter() - start >= min_seconds:
         fields = dict(M=eom.M, c=eom.c, g=eom.g, S=eom.S, christoffel=eom.christoffel,
-                      kinetic=eom.kinetic, potential=eom.potential, torque=eom.torque)
+                      kinetic=eom.kinetic, potential=eom.potential, torque=eom.torque,
+                      friction=eom.friction, rotor_inertia=eom.rotor_inertia)
         try:
             write_atomic(path, pickle.dumps(fields, protocol=pickle.HIGHEST_PROTOCOL))
         except OSError:

@@ -58,6 +58,7 @@ class NumericDynamics:
     g: Callable[[np.ndarray], np.ndarray]
     S: Callable[[np.ndarray, np.ndarray], np.ndarray]
     n: int
+    friction: Callable[[np.ndarray], np.ndarray] | None = None
 
     @staticmethod
     def from_equations(eom, params: Mapping[sp.Symbol, float] | None = None) -> "NumericDynamics":
@@ -69,16 +70,31 @@ class NumericDynamics:
         c = numeric_function(eom.c, [q, dq], params=params, what="c(q, dq)")
         g = numeric_function(eom.g, [q], params=params, what="g(q)")
         S = numeric_function(eom.S, [q, dq], params=params, what="S(q, dq)")
+        friction = None
+        if eom.friction is not None:
+            f = numeric_function(eom.friction, [dq], params=params, what="friction(dq)")
+            friction = lambda a: f(a)[..., 0]  # noqa: E731
         return NumericDynamics(M=M, c=lambda a, b: c(a, b)[..., 0], g=lambda a: g(a)[..., 0],
-                               S=S, n=robot.n)
+                               S=S, n=robot.n, friction=friction)
+
+    def friction_torque(self, dq: np.ndarray) -> np.ndarray:
+        r"""Joint friction :math:`F_v \dot q + F_s\,\mathrm{sgn}(\dot q)` (zero without one)."""
+        if self.friction is None:
+            return np.zeros(np.shape(dq))
+        return self.friction(dq)
 
     def u(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """Inverse dynamics ``M ddq + c + g``."""
-        return np.einsum("...ij,...j->...i", self.M(q), ddq) + self.c(q, dq) + self.g(q)
+        """Inverse dynamics ``M ddq + c + g + friction``."""
+        return (np.einsum("...ij,...j->...i", self.M(q), ddq) + self.c(q, dq) + self.g(q)
+                + self.friction_torque(dq))
 
     def forward(self, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Forward dynamics ``ddq = M^-1 (u - c - g)``."""
-        rhs = u - self.c(q, dq) - self.g(q)
+        r"""Forward dynamics ``ddq = M^-1 (u - c - g - friction)``.
+
+        Coulomb friction enters exactly, :math:`\mathrm{sgn}(0) = 0` (no stiction): a
+        fixed-step integrator then chatters around a velocity reversal within one step.
+        """
+        rhs = u - self.c(q, dq) - self.g(q) - self.friction_torque(dq)
         return np.linalg.solve(self.M(q), rhs[..., None])[..., 0]
 
 
@@ -112,8 +128,14 @@ class CompiledDynamics:
         return self.functions["S"](q, dq)
 
     def u(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """Inverse dynamics ``M ddq + c + g`` (one fused kernel)."""
+        """Inverse dynamics ``M ddq + c + g + friction`` (one fused kernel)."""
         return self.functions["u"](q, dq, ddq)[..., 0]
+
+    def friction(self, dq: np.ndarray) -> np.ndarray:
+        r"""Joint friction :math:`F_v \dot q + F_s\,\mathrm{sgn}(\dot q)` (zero without one)."""
+        if "friction" not in self.functions:
+            return np.zeros(np.shape(dq))
+        return self.functions["friction"](dq)[..., 0]
 
     def J(self, q: np.ndarray) -> np.ndarray:
         """Geometric Jacobian of the tip."""
@@ -124,8 +146,8 @@ class CompiledDynamics:
         return self.functions["Jdot"](q, dq)
 
     def forward(self, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Forward dynamics ``ddq = M^-1 (u - c - g)``."""
-        rhs = np.asarray(u, dtype=float) - self.c(q, dq) - self.g(q)
+        """Forward dynamics ``ddq = M^-1 (u - c - g - friction)``."""
+        rhs = np.asarray(u, dtype=float) - self.c(q, dq) - self.g(q) - self.friction(dq)
         return np.linalg.solve(self.M(q), rhs[..., None])[..., 0]
 
 
@@ -175,6 +197,9 @@ def compile_dynamics(model, params: Mapping[sp.Symbol, float] | None = None, *,
         sources = {"M": (eom.M, [q]), "c": (coriolis, [q, dq]), "g": (eom.g, [q]),
                    "S": (eom.S, [q, dq]), "u": (torque, [q, dq, ddq]), "J": (J, [q]),
                    "Jdot": (time_derivative(J, robot), [q, dq])}
+        if eom.friction is not None:
+            sources["u"] = (torque + sp.Matrix(eom.friction), [q, dq, ddq])
+            sources["friction"] = (eom.friction, [dq])
         functions = {name: compile_matrix(matrix, inputs, params=params, backend=backend,
                                           what=f"{name}") for name, (matrix, inputs) in
                      sources.items()}

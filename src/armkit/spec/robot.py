@@ -24,10 +24,11 @@ from armkit.model.robot import (
 )
 from armkit.model.symbols import joint_symbols
 from armkit.spec.document import Spec, Table, robot_form
+from armkit.spec.drive import DRIVE_KEYS, with_drive_rows
 
 ROBOT_KEYS = {"name", "gravity", "tool", "q", "tip", "planar", "dh", "bodies"}
-PLANAR_KEYS = {"joint", "length", "com", "mass", "inertia", "angle", "name"}
-DH_KEYS = {"joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "name"}
+PLANAR_KEYS = {"joint", "length", "com", "mass", "inertia", "angle", "name", *DRIVE_KEYS}
+DH_KEYS = {"joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "name", *DRIVE_KEYS}
 BODY_KEYS = {"name", "mass", "inertia", "com", "angle"}
 MAX_JOINTS = 12
 
@@ -139,7 +140,7 @@ def _planar_robot(robot: Table, rows: list[Table], names, params,
                                 row.expr("angle", names, 0)))
     built = _wrap(robot, form, lambda: planar_chain(links, gravity=gravity, params=params,
                                                     name=name))
-    return built, inertial
+    return with_drive_rows(built, rows, names, form), inertial
 
 
 def _dh_robot(robot: Table, rows: list[Table], names, params,
@@ -161,7 +162,7 @@ def _dh_robot(robot: Table, rows: list[Table], names, params,
                                _inertia_tensor(row, names)))
     built = _wrap(robot, form, lambda: dh_chain(dh_links, tool=tool, gravity=gravity,
                                                 params=params, name=name))
-    return built, inertial
+    return with_drive_rows(built, rows, names, form), inertial
 
 
 def _coordinate_count(robot: Table) -> int:

@@ -56,6 +56,10 @@ class TextbookLatexPrinter(LatexPrinter):
                 return f"{base}^{{{exp}}}" if exp else base
         return super()._print_Function(expr, exp)
 
+    def _print_sign(self, expr, exp=None):  # noqa: D102 - SymPy printer hook
+        base = rf"\mathrm{{sgn}}\left({self._print(expr.args[0])}\right)"
+        return f"{base}^{{{exp}}}" if exp else base
+
     def _print_Symbol(self, expr, style="plain"):  # noqa: D102 - SymPy printer hook
         match = _DOT.match(expr.name)
         if match:

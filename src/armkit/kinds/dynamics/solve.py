@@ -47,7 +47,9 @@ class Evaluation:
     q : ndarray, shape (n,)
     M : ndarray, shape (n, n)
     c, g, u : ndarray, shape (n,)
-        ``u = M ddq + c + g`` (``dq`` and ``ddq`` are zero unless given).
+        ``u = M ddq + c + g + friction`` (``dq`` and ``ddq`` are zero unless given).
+    friction : ndarray, shape (n,), optional
+        Joint friction of the drive train (``None`` without one).
     """
 
     q: np.ndarray
@@ -55,6 +57,7 @@ class Evaluation:
     c: np.ndarray
     g: np.ndarray
     u: np.ndarray
+    friction: np.ndarray | None = None
 
 
 def solve(inputs: DynamicsInputs, context: SolveContext) -> ProblemResult:
@@ -66,7 +69,8 @@ def solve(inputs: DynamicsInputs, context: SolveContext) -> ProblemResult:
     evaluation = evaluate(inputs, eom)
     results = record(robot, eom, check, grouping, evaluation)
     references = compare_references(inputs.references, results)
-    findings = (*model_findings(check, grouping), *evaluation_findings(evaluation),
+    findings = (*robot.notes, *drive_findings(eom), *model_findings(check, grouping),
+                *evaluation_findings(evaluation),
                 *reference_findings(references))
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          results=results, findings=list(findings),
@@ -104,10 +108,13 @@ def evaluate(inputs: DynamicsInputs, eom: EquationsOfMotion) -> Evaluation | Non
         c = numeric_function(eom.c, [robot.q, robot.dq], params=robot.params,
                              what="c(q, dq)")(q, dq)[:, 0]
         g = numeric_function(eom.g, [robot.q], params=robot.params, what="g(q)")(q)[:, 0]
+        friction = None if eom.friction is None else numeric_function(
+            eom.friction, [robot.dq], params=robot.params, what="friction(dq)")(dq)[:, 0]
     except (ModelError, SpecError) as exc:
         message = exc.message if isinstance(exc, SpecError) else str(exc)
         raise inputs.spec.error(("evaluate",), message) from None
-    return Evaluation(q, M, c, g, M @ ddq + c + g)
+    u = M @ ddq + c + g + (friction if friction is not None else 0.0)
+    return Evaluation(q, M, c, g, u, friction)
 
 
 def record(robot: Robot, eom: EquationsOfMotion, check: SkewCheck, grouping: Grouping,
@@ -116,6 +123,10 @@ def record(robot: Robot, eom: EquationsOfMotion, check: SkewCheck, grouping: Gro
     results: dict[str, Any] = dict(
         M=eom.M, c=eom.c, g=eom.g, S=eom.S, skew_check=check.passed,
         kinetic_energy=eom.kinetic, potential_energy=eom.potential)
+    if eom.friction is not None:
+        results["friction"] = eom.friction
+    if eom.rotor_inertia is not None:
+        results["rotor_inertia"] = eom.rotor_inertia
     coefficients = grouping.coefficients
     if coefficients is not None:
         results["coefficients"] = {str(a): d for a, d in coefficients.as_dict().items()}
@@ -127,6 +138,8 @@ def record(robot: Robot, eom: EquationsOfMotion, check: SkewCheck, grouping: Gro
     if evaluation is not None:
         results.update(M_value=evaluation.M, c_value=evaluation.c, g_value=evaluation.g,
                        u_value=evaluation.u)
+        if evaluation.friction is not None:
+            results["friction_value"] = evaluation.friction
     return results
 
 
@@ -137,6 +150,18 @@ def model_findings(check: SkewCheck, grouping: Grouping) -> tuple[str, ...]:
     if grouping.coefficients is None:
         return skew, f"Dynamic coefficients not grouped: {grouping.reason}."
     return (skew,)
+
+
+def drive_findings(eom: EquationsOfMotion) -> tuple[str, ...]:
+    """State what the drive train adds to the links' model (nothing without one)."""
+    found = []
+    if eom.rotor_inertia is not None:
+        found.append("M includes the reflected rotor inertias B_m = diag(k_r² I_m) (rotor "
+                     "gyroscopic coupling neglected, as the Robotics Toolbox's Jm·G²).")
+    if eom.friction is not None:
+        found.append("u includes the joint friction F_v dq + F_s sgn(dq) (Coulomb zero at "
+                     "dq = 0, no stiction); results 'friction' and 'friction_value'.")
+    return tuple(found)
 
 
 def evaluation_findings(evaluation: Evaluation | None) -> tuple[str, ...]:

@@ -55,6 +55,25 @@ def model_steps(eom: EquationsOfMotion) -> tuple[Step, ...]:
     return tuple(steps)
 
 
+def drive_step(eom: EquationsOfMotion) -> tuple[Step, ...]:
+    r"""Return the drive train in textbook form: :math:`M(q) + B_m` and the friction torque."""
+    if eom.rotor_inertia is None and eom.friction is None:
+        return ()
+    equations = []
+    if eom.rotor_inertia is not None:
+        equations.append(rf"B_m = \mathrm{{diag}}(k_{{r,i}}^2 I_{{m,i}}) = "
+                         rf"{latex(eom.rotor_inertia)}")
+    if eom.friction is not None and printable(eom.friction):
+        equations.append(rf"F_v \dot q + F_s \mathrm{{sgn}}(\dot q) = "
+                         rf"{latex(eom.friction)}")
+    return (Step("Drive train and friction",
+                 r"The motors add their reflected rotor inertia to the links' inertia and the "
+                 r"joints their friction: $(M(q) + B_m)\ddot q + c(q, \dot q) + g(q) + "
+                 r"F_v \dot q + F_s \mathrm{sgn}(\dot q) = u$ (rotor gyroscopic "
+                 r"coupling neglected; the inertia matrix shown above and below is "
+                 r"$M(q) + B_m$):", tuple(equations)),)
+
+
 def coefficients_step(coefficients: DynamicCoefficients) -> Step:
     """Return the dynamic coefficients and the model written in them."""
     definitions = tuple(f"{latex(a)} = {latex(d)}" for a, d in zip(
@@ -69,4 +88,4 @@ def dynamics_steps(robot: Robot, eom: EquationsOfMotion,
                    coefficients: DynamicCoefficients | None) -> tuple[Step, ...]:
     """Return every step of the derivation, in the order of a hand solution."""
     grouped = (coefficients_step(coefficients),) if coefficients is not None else ()
-    return (kinetic_energy_step(robot), *model_steps(eom), *grouped)
+    return (kinetic_energy_step(robot), *drive_step(eom), *model_steps(eom), *grouped)

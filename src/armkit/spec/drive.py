@@ -1,0 +1,66 @@
+r"""Read the drive-train and friction keys of a robot's joint rows (docs/drive-train.md).
+
+Every joint row (``[[robot.planar]]``, ``[[robot.dh]]``, and the ``[[robot.joints]]`` rows of
+URDF robots) may give ``motor_inertia`` (:math:`I_m`), ``gear_ratio`` (:math:`k_r`),
+``viscous`` (:math:`F_v`) and ``coulomb`` (:math:`F_s`, or ``[F_s+, F_s-]`` for friction that
+differs with the direction of motion, as the Robotics Toolbox's ``Tc``); the model is in
+:mod:`armkit.model.drive`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Mapping, Sequence
+
+import sympy as sp
+
+from armkit.errors import SpecError
+from armkit.model.drive import JointDrive, check_drive, drive_or_none
+from armkit.model.robot import Robot
+from armkit.spec.table import Table
+
+DRIVE_KEYS = frozenset({"motor_inertia", "gear_ratio", "viscous", "coulomb"})
+"""The drive-train keys a joint row may carry."""
+
+
+def joint_drive(row: Table, names: Mapping[str, sp.Basic], params: Mapping,
+                where: str) -> JointDrive:
+    """Read the drive of one joint row (defaults: no rotor, ratio 1, no friction).
+
+    Raises
+    ------
+    SpecError
+        Located at the key: a value that is not an expression, a ``coulomb`` list that is
+        not ``[F_s+, F_s-]``, or a negative inertia or friction coefficient.
+    """
+    coulomb, negative = sp.Integer(0), None
+    raw = row.raw("coulomb", None)
+    if isinstance(raw, list):
+        if len(raw) != 2:
+            raise row.error("coulomb", "coulomb must be F_s or [F_s+, F_s-] (the torque for "
+                            f"dq > 0 and for dq < 0), got a list of {len(raw)}")
+        coulomb, negative = row.expr_vector("coulomb", names, length=2)
+    elif raw is not None:
+        coulomb = row.expr("coulomb", names)
+    drive = JointDrive(row.expr("motor_inertia", names, 0), row.expr("gear_ratio", names, 1),
+                       row.expr("viscous", names, 0), coulomb, negative)
+    try:
+        check_drive(drive, params, where)
+    except SpecError as exc:
+        key = next((k for k in ("motor_inertia", "viscous", "coulomb")
+                    if exc.message.startswith(f"{where}: {k}")), "coulomb")
+        raise exc.at(row.spec.source, row.spec.line_of(row.keys + (key,))) from None
+    return drive
+
+
+def with_drive_rows(robot: Robot, rows: Sequence[Table], names: Mapping[str, sp.Basic],
+                    form: str) -> Robot:
+    """Return ``robot`` with the drive train its joint rows give (unchanged when none)."""
+    if not any(key in row for row in rows for key in DRIVE_KEYS):
+        return robot
+    drives = [joint_drive(row, names, robot.params, f"[[robot.{form}]] row {i + 1}")
+              for i, row in enumerate(rows)]
+    return replace(robot, drive=drive_or_none(drives))
+
+
+__all__ = ["DRIVE_KEYS", "joint_drive", "with_drive_rows"]
