@@ -36,12 +36,14 @@ def task_jacobian(robot: Robot, task: Literal["position", "pose"] = "position") 
     """Return the analytic task Jacobian of the tip.
 
     ``"position"``: ``(x, y)`` (planar) or ``(x, y, z)``; ``"pose"`` on a planar robot:
-    ``(x, y, phi)`` with ``phi`` the absolute angle of the last body.
+    ``(x, y, phi)`` with ``phi`` the absolute angle of the last body; ``"pose"`` on a
+    spatial robot: the 6 x n geometric Jacobian (linear, then angular velocity of the tip
+    in the base frame).
     """
+    if task == "pose" and not robot.planar:
+        return geometric_jacobian(robot)
     J = point_jacobian(robot, tip_position(robot))
     if task == "pose":
-        if not robot.planar:
-            raise ValueError("task 'pose' is defined here for planar robots only")
         J = IM(sp.Matrix(J).col_join(sp.Matrix(robot.bodies[-1].angular_jacobian[2, :])))
     return J
 

@@ -123,6 +123,13 @@ CARTESIAN_TIDY = TidyBudget(
     "number of terms and are the cost of this strategy.",
     strategy="product-to-sum")
 
+CARTESIAN_SYMBOLIC_INVERSION = Budget(
+    "Cartesian symbolic inversion", 600,
+    "A spatial arm's M_p = (J M^-1 J^T)^-1 is inverted symbolically only with at most 3 "
+    "joints and a task Jacobian of at most this size; beyond, M(q) + B_m is summed in "
+    "numbers at the evaluation point and M_p follows by a linear solve (the Puma 560's "
+    "symbolic M alone has tens of thousands of operations, its adjugate takes minutes).")
+
 # -- steps inside the strategies ------------------------------------------------------------
 CONSTRAINED_FACTOR = Budget(
     "constrained factor", 50,

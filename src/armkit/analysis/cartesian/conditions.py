@@ -63,12 +63,16 @@ class Singularity:
         Solved for the joint variables (``"q2 = -d2 (any q1)"``), empty when not solved.
     note : str
         Why it was not solved (empty when it was).
+    name : str
+        What the singularity is, for spatial arms decoupled at the wrist (``"wrist
+        singularity (...)"``, ``"elbow ..."``, ``"shoulder ..."``); empty otherwise.
     """
 
     condition: str
     expr: sp.Expr
     solutions: tuple[str, ...] = ()
     note: str = ""
+    name: str = ""
 
 
 def singular_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
@@ -83,6 +87,8 @@ def singular_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
     ['sin(q2) = 0']
     """
     q = ci.robot.q
+    if ci.numeric_route:
+        return _decoupled_set(ci)
     if ci.square:
         _, factors = sp.factor_list(ci.detJ)
         found = []
@@ -113,6 +119,34 @@ def singular_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
     names = f"all {J.rows}x{J.rows} minors of J vanish"
     return (Singularity(f"{names}: " + ", ".join(f"{sp.sstr(m)} = 0" for m in minors),
                         ci.detJ, described, outcome.note),)
+
+
+def _solve_factor(factor: sp.Expr, q: Sequence[sp.Symbol], name: str = "") -> Singularity:
+    """Solve one factor of a Jacobian determinant within the singular-factor budget."""
+    unknowns = [s for s in q if factor.has(s)]
+    budget = SINGULAR_FACTOR_SOLVE
+    outcome = bounded_solve([factor], unknowns, max_ops=budget.max_ops,
+                            max_unknowns=budget.max_unknowns, timeout=budget.timeout)
+    described = tuple(describe_solution(s, q) for s in outcome.solutions or [])
+    return Singularity(f"{sp.sstr(factor)} = 0", factor, described, outcome.note, name)
+
+
+def _decoupled_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
+    r"""Return the singular set of a spatial arm on the numeric route (wrist decoupling).
+
+    Pose task of a six-joint arm with a spherical wrist: every factor of
+    :math:`\det J_{11} \det J_{22}`, named; position task at the wrist centre: the arm's
+    factors; otherwise a description (the rank is still evaluated at q*).
+    """
+    found = ci.decoupling
+    q = ci.robot.q
+    if found is not None and (ci.square or (ci.m == 3 and found.tip_at_wrist)):
+        factors = [f for f in found.factors if ci.square or f.role != "wrist"]
+        return tuple(_solve_factor(f.expr, q, f.description) for f in factors)
+    why = ("the last three joint axes do not meet in one point" if found is None else
+           "the tip is not the wrist centre")
+    return (Singularity("rank J < m", sp.nan, (), f"not derived symbolically ({why}; "
+                        "numeric route): the rank of J is evaluated at q*"),)
 
 
 @dataclass(frozen=True)

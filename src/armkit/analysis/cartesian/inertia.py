@@ -29,10 +29,11 @@ from typing import Literal
 
 import sympy as sp
 
+from armkit.analysis.cartesian.spatial import Decoupling, decoupling
 from armkit.model.dynamics import EquationsOfMotion, derive_dynamics
 from armkit.model.kinematics import task_jacobian, tip_position
 from armkit.model.robot import Robot
-from armkit.symbolic.budgets import CARTESIAN_TIDY
+from armkit.symbolic.budgets import CARTESIAN_SYMBOLIC_INVERSION, CARTESIAN_TIDY
 from armkit.symbolic.tidy import ratio, tidy, tidy_matrix
 from armkit.symbolic.types import IM
 
@@ -73,19 +74,33 @@ class CartesianInertia:
     Mp : ImmutableMatrix or None
         :math:`M_p(q)`; ``None`` when the redundant-case expression exceeds
         :data:`MAX_SYMBOLIC_OPS` (the numbers are still computed).
+    route : str
+        Empty for the symbolic route; else why :math:`M` and :math:`M_p` are left to numbers
+        (:mod:`armkit.analysis.cartesian.spatial`; then ``eom``, ``M``, ``Jinv``,
+        ``numerator``, ``mobility`` and ``Mp`` are ``None``).
+    decoupling : Decoupling or None
+        The factored :math:`\det J = \det J_{11} \det J_{22}` of a spatial arm with a
+        spherical wrist (numeric route).
     """
 
     robot: Robot
-    eom: EquationsOfMotion
+    eom: EquationsOfMotion | None
     task: Task
     p: IM
     J: IM
-    M: IM
+    M: IM | None
     detJ: sp.Expr
     Jinv: IM | None
     numerator: IM | None
     mobility: IM | None
     Mp: IM | None
+    route: str = ""
+    decoupling: Decoupling | None = None
+
+    @property
+    def numeric_route(self) -> bool:
+        """Whether M and M_p are left to numbers (``route`` says why)."""
+        return bool(self.route)
 
     @property
     def m(self) -> int:
@@ -110,10 +125,12 @@ def task_coordinates(robot: Robot, task: Task = "position") -> IM:
     r"""Return the task vector ``p(q)``: tip position (and last body angle for "pose").
 
     The angle of a planar chain is read off its angular Jacobian (constant rows):
-    :math:`\\phi = \\sum_i J_{\\omega,i} q_i` up to a constant offset.
+    :math:`\\phi = \\sum_i J_{\\omega,i} q_i` up to a constant offset. A spatial orientation
+    has no such coordinates: for a spatial "pose" task ``p`` is the tip position and the
+    task Jacobian is the geometric one (linear, then angular velocity).
     """
     p = sp.Matrix(tip_position(robot))
-    if task == "pose":
+    if task == "pose" and robot.planar:
         jw = sp.Matrix(robot.bodies[-1].angular_jacobian[2, :])
         p = p.col_join(sp.Matrix([[sum(jw[i] * robot.q[i] for i in range(robot.n))]]))
     return IM(p)
@@ -151,16 +168,50 @@ def cartesian_inertia(robot: Robot, task: Task = "position",
     [2, 0],
     [0, 2]])
     """
-    eom = eom if eom is not None else derive_dynamics(robot)
     J = sp.Matrix(task_jacobian(robot, task))
-    M = sp.Matrix(eom.M)
     m, n = J.shape
     if m > n:
         raise ValueError(f"the task has {m} coordinates but the robot only {n} joints: "
                          "J M^-1 J^T is singular everywhere, so M_p does not exist")
     p = task_coordinates(robot, task)
+    route = numeric_route_reason(robot, J)
+    if route:
+        detJ, found = _decoupled_determinant(robot, task, m, n)
+        return CartesianInertia(robot, None, task, p, IM(J), None, detJ, None, None, None,
+                                None, route, found)
+    eom = eom if eom is not None else derive_dynamics(robot)
+    M = sp.Matrix(eom.M)
     parts = _square_case(J, M) if m == n else _redundant_case(J, M, n)
     return CartesianInertia(robot, eom, task, p, IM(J), IM(M), *parts)
+
+
+def numeric_route_reason(robot: Robot, J: sp.MatrixBase) -> str:
+    """Return why ``M_p`` of ``robot`` is left to numbers, empty when it is derived symbolically.
+
+    Spatial arms beyond :data:`~armkit.symbolic.budgets.CARTESIAN_SYMBOLIC_INVERSION`.
+    """
+    if robot.planar:
+        return ""
+    ops = sum(sp.count_ops(e) for e in J)
+    if robot.n <= 3 and CARTESIAN_SYMBOLIC_INVERSION.allows(ops):
+        return ""
+    return (f"a spatial arm with {robot.n} joints and a task Jacobian of {ops} operations "
+            f"(symbolic inversion up to 3 joints and {CARTESIAN_SYMBOLIC_INVERSION.max_ops} "
+            "operations): M(q*) + B_m and M_p(q*) = (J M^-1 J^T)^-1 in numbers, without "
+            "deriving the symbolic M(q) or inverting it")
+
+
+def _decoupled_determinant(robot: Robot, task: Task, m: int, n: int
+                           ) -> tuple[sp.Expr, Decoupling | None]:
+    """Return ``det J`` (or ``det(J J^T)``) from the wrist decoupling, NaN without one."""
+    found = decoupling(robot)
+    if found is None:
+        return sp.nan, None
+    if m == n == 6:
+        return found.det_arm * found.det_wrist, found
+    if m == 3 and found.tip_at_wrist:
+        return found.det_arm**2, found
+    return sp.nan, found
 
 
 _Parts = tuple[sp.Expr, IM | None, IM | None, IM | None, IM | None]

@@ -18,13 +18,16 @@ Ellipses (Asada 1983; Yoshikawa 1985; Siciliano et al., Sec. 7.9):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from types import MappingProxyType
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 import sympy as sp
 
 from armkit.analysis.cartesian.inertia import CartesianInertia
+from armkit.analysis.cartesian.spatial import inertia_at
+from armkit.errors import MissingValueError
 from armkit.numeric.arrays import frozen
 from armkit.numeric.evaluate import numeric_function
 
@@ -66,10 +69,35 @@ class CartesianFunctions:
         """
         q = ci.robot.q
         params = dict(ci.robot.params if params is None else params)
-        M = numeric_function(ci.M, [q], params=params, what="M(q)")
+        if ci.M is None:  # the numeric route: M(q) summed in numbers, configuration by one
+            robot = replace(ci.robot, params=MappingProxyType(params))
+            missing = _unvalued(robot)
+            if missing:
+                raise MissingValueError(f"M(q) needs numeric values for {', '.join(missing)} "
+                                        "(give them in [params])")
+            M = _pointwise(lambda x: inertia_at(robot, x), ci.robot.n)
+        else:
+            M = numeric_function(ci.M, [q], params=params, what="M(q)")
         J = numeric_function(ci.J, [q], params=params, what="J(q)")
         p = numeric_function(ci.p, [q], params=params, what="p(q)")
         return CartesianFunctions(M, J, lambda x: p(x)[..., 0], ci.robot.n, ci.m)
+
+
+def _pointwise(function: Callable[[np.ndarray], np.ndarray], n: int
+               ) -> Callable[[np.ndarray], np.ndarray]:
+    """Batch a function of one configuration (shape (n,)) over leading axes."""
+    def batched(x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        flat = x.reshape(-1, n)
+        out = np.stack([function(row) for row in flat])
+        return out.reshape(x.shape[:-1] + out.shape[1:])
+    return batched
+
+
+def _unvalued(robot) -> list[str]:
+    """Names of the parameters of the bodies (and drives) left without a value."""
+    found = set(robot.parameters) - set(robot.params)
+    return sorted(s.name for s in found)
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,6 @@ from armkit.errors import ModelError, SpecError
 from armkit.kinds.base import ProgressTask
 from armkit.kinds.cartesian_inertia.inputs import CartesianInertiaInputs
 from armkit.kinds.cartesian_inertia.steps import body_kinetic_energies
-from armkit.model import derive_dynamics
 
 
 @dataclass(frozen=True)
@@ -102,15 +101,16 @@ def derive(inputs: CartesianInertiaInputs, progress: ProgressTask) -> Derivation
         (``read`` refuses this already).
     """
     robot = inputs.robot
-    eom = derive_dynamics(robot)
     try:
-        ci = cartesian_inertia(robot, inputs.task, eom)
+        ci = cartesian_inertia(robot, inputs.task)
     except ValueError as exc:
         raise inputs.spec.error(("evaluate", "task"), str(exc)) from None
-    energies = body_kinetic_energies(robot)
+    # the numeric route derives no symbolic model: no kinetic energies either
+    energies = () if ci.numeric_route else body_kinetic_energies(robot)
     progress.advance()
     singular = singular_set(ci)
-    isotropy = isotropy_conditions(ci, inputs.q)
+    isotropy = (IsotropyConditions((), (), (), "not derived symbolically (numeric route)")
+                if ci.numeric_route else isotropy_conditions(ci, inputs.q))
     progress.advance()
     return Derivation(ci, energies, singular, isotropy)
 

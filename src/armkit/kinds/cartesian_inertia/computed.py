@@ -71,7 +71,7 @@ def computed_answers(inputs: CartesianInertiaInputs, derivation: Derivation,
     if ci.Mp is not None:
         symbolic.update(mp_elements(ci.Mp, ci.m))
     symbolic.update({f"T{i}": T for i, T in enumerate(derivation.energies, start=1)})
-    symbolic["T"] = sum(derivation.energies, sp.Integer(0))
+    symbolic["T"] = sum(derivation.energies, sp.Integer(0)) if derivation.energies else None
     subs = {**dict(robot.params), **dict(zip(robot.q, inputs.q, strict=True))}
     if isinstance(numbers, NoNumbers):
         numeric = dict.fromkeys((*NUMERIC, "mobility_value"))

@@ -123,7 +123,12 @@ class CartesianInertiaInputs:
 
 
 def task_size(robot: Robot, task: Task) -> int:
-    """Return the number of task coordinates: 2 (planar) or 3, plus the angle for ``"pose"``."""
+    """Return the number of task coordinates: 2 (planar) or 3, plus the angle for ``"pose"``.
+
+    A spatial ``"pose"`` has 6 (linear and angular velocity of the tip).
+    """
+    if task == "pose" and not robot.planar:
+        return 6
     return (2 if robot.planar else 3) + (1 if task == "pose" else 0)
 
 
@@ -162,8 +167,6 @@ def read(spec: Spec) -> CartesianInertiaInputs:
 
 def _task(ev: Table, robot: Robot) -> Task:
     task = cast(Task, ev.string("task", "position", choices=["position", "pose"]))
-    if task == "pose" and not robot.planar:
-        raise ev.error("task", "task 'pose' is available for planar robots only")
     m = task_size(robot, task)
     if m > robot.n:
         raise ev.error("task", f"the tip {task} has {m} coordinates but the robot has "

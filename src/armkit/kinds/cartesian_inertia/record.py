@@ -22,13 +22,19 @@ from armkit.kinds.cartesian_inertia.references import fmt
 
 UNDEFINED = "does not exist: J is singular at q*"
 NOT_SQUARE = "not defined (J is not square)"
+NUMERIC_ONLY = "not derived symbolically (numeric route): see M_value"
 
 
 def symbolic_results(derivation: Derivation) -> dict[str, Any]:
     """Return ``M``, ``p``, ``J``, ``detJ``, the singular set, ``Mp``, energies, isotropy."""
     ci, singular, isotropy = derivation.ci, derivation.singular, derivation.isotropy
-    results: dict[str, Any] = {"M": ci.M, "p": ci.p, "J": ci.J, "detJ": ci.detJ}
+    results: dict[str, Any] = {"M": ci.M if ci.M is not None else NUMERIC_ONLY, "p": ci.p,
+                               "J": ci.J, "detJ": ci.detJ if ci.detJ != sp.nan else
+                               "not derived symbolically (numeric route)"}
     results["detJ_meaning"] = "det(J)" if ci.square else "det(J J^T) (J is not square)"
+    if ci.numeric_route:
+        results["route"] = f"numeric: {ci.route}"
+        results["singularity_names"] = [s.name for s in singular]
     results["singularities"] = [s.condition for s in singular]
     results["singular_configurations"] = [t for s in singular for t in s.solutions]
     results["Jinv"] = ci.Jinv if ci.Jinv is not None else NOT_SQUARE
@@ -76,9 +82,12 @@ def numeric_results(derivation: Derivation, numbers: Numbers | NoNumbers) -> dic
 def symbolic_findings(derivation: Derivation) -> tuple[str, ...]:
     """Name the singular configurations and where ``M_p`` is isotropic."""
     found = []
+    if derivation.ci.numeric_route:
+        found.append(f"M_p in numbers only: {derivation.ci.route}.")
     for s in derivation.singular:
         named = "; ".join(s.solutions) if s.solutions else (s.note or "not solved")
-        found.append(f"J is singular where {s.condition} ({named}).")
+        what = f"{s.name}: " if s.name else ""
+        found.append(f"{what}J is singular where {s.condition} ({named}).")
     isotropy = derivation.isotropy
     where = isotropy_where(isotropy)
     if isotropy.note:

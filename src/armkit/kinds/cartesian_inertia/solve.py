@@ -35,6 +35,7 @@ from armkit.kinds.cartesian_inertia.references import (
 from armkit.kinds.cartesian_inertia.steps import (
     force_step,
     isotropy_step,
+    numeric_route_steps,
     numeric_step,
     symbolic_steps,
 )
@@ -50,7 +51,7 @@ def solve(inputs: CartesianInertiaInputs, context: SolveContext) -> ProblemResul
     derivation = derive(inputs, progress)
     numbers = evaluate_numbers(inputs, derivation.ci)
     figures: tuple[Figure, ...] = ()
-    if isinstance(numbers, Numbers):
+    if isinstance(numbers, Numbers) and not derivation.ci.numeric_route:
         progress.advance(2)
         figures = draw_figures(inputs, numbers, context.figures_dir, context.problem_id,
                                41 if context.quick else 81)
@@ -58,7 +59,8 @@ def solve(inputs: CartesianInertiaInputs, context: SolveContext) -> ProblemResul
     results = {**symbolic_results(derivation), **numeric_results(derivation, numbers)}
     references = compare_all(inputs.references, computed_answers(inputs, derivation, numbers))
     q_text = vector_text(inputs.q)
-    findings = (*symbolic_findings(derivation), *numeric_findings(numbers, q_text),
+    findings = (*inputs.robot.notes, *symbolic_findings(derivation),
+                *numeric_findings(numbers, q_text),
                 *reference_findings(references))
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          results=results, findings=list(findings), references=list(references),
@@ -69,8 +71,11 @@ def solve(inputs: CartesianInertiaInputs, context: SolveContext) -> ProblemResul
 def steps(derivation: Derivation, numbers: Numbers | NoNumbers, q_text: str
           ) -> tuple[Step, ...]:
     """Return the derivation steps, then the numbers at q* and the forces (if computed)."""
-    symbolic = (*symbolic_steps(derivation.ci, derivation.energies),
-                isotropy_step(derivation.isotropy, isotropy_where(derivation.isotropy)))
+    if derivation.ci.numeric_route:
+        symbolic: tuple[Step, ...] = tuple(numeric_route_steps(derivation.ci))
+    else:
+        symbolic = (*symbolic_steps(derivation.ci, derivation.energies),
+                    isotropy_step(derivation.isotropy, isotropy_where(derivation.isotropy)))
     if isinstance(numbers, NoNumbers):
         return symbolic
     return (*symbolic, numeric_step(derivation.ci, numbers.value, q_text),

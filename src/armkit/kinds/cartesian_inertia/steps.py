@@ -128,6 +128,33 @@ def symbolic_steps(ci: CartesianInertia, energies: Sequence[sp.Expr]) -> list[St
     return steps
 
 
+def numeric_route_steps(ci: CartesianInertia) -> list[Step]:
+    r"""Return the steps of the numeric route: the task, the decoupled :math:`\det J`, the plan."""
+    robot = ci.robot
+    task = ("the geometric Jacobian, linear then angular velocity of the tip in the base "
+            "frame" if ci.task == "pose" else "the tip position")
+    steps = [Step("Task Jacobian", f"Task: {task} ({ci.m} coordinates, {robot.n} joints).",
+                  (_block(r"J(q)", ci.J),) if sum(sp.count_ops(e) for e in ci.J) <= 600
+                  else ())]
+    found = ci.decoupling
+    if found is not None:
+        eqs = [rf"\det J_{{11}} = \det \frac{{\partial p_W}}{{\partial(q_1, q_2, q_3)}} = "
+               rf"{latex(found.det_arm)}",
+               rf"\det J_{{22}} = \det (z_3\; z_4\; z_5) = {latex(found.det_wrist)}"]
+        eqs += [rf"{latex(f.expr)} = 0 \quad \text{{({f.role})}}" for f in found.factors]
+        steps.append(Step("Singularities by decoupling at the wrist centre",
+                          "The last three joint axes meet in the wrist centre p_W, so at p_W "
+                          "the Jacobian is block triangular and "
+                          r"$\det J = \det J_{11} \det J_{22}$ (moving the reference point "
+                          "does not change the determinant); each factor is a singularity:",
+                          tuple(eqs)))
+    steps.append(Step("Cartesian inertia in numbers",
+                      f"M_p is not inverted symbolically: {ci.route}.",
+                      (r"M(q^*) = \sum_i m_i J_{v,i}^T J_{v,i} + J_{\omega,i}^T R_i I_i R_i^T "
+                       r"J_{\omega,i} + B_m, \qquad M_p(q^*) = \left(J M^{-1} J^T\right)^{-1}",)))
+    return steps
+
+
 def numeric_step(ci: CartesianInertia, value: CartesianInertiaValue, q_text: str) -> Step:
     """Return the numbers at the evaluation point, in the order of a hand computation."""
     eqs = [rf"M(q^*) = {number_latex(value.M)}", rf"J(q^*) = {number_latex(value.J)}",
