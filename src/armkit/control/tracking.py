@@ -119,6 +119,7 @@ class _Terms:
     ddqd: Any
     mv: Callable[[Any, Any], Any]  # model matrix times vector
     kv: Callable[[Any, Any], Any]  # gain times vector
+    f: Any = 0  # joint friction F_v dq + F_s sgn(dq) (compensated by the model-based laws)
 
 
 @dataclass(frozen=True)
@@ -159,11 +160,16 @@ class TrackingLaw:
             gains[name] = np.array(value.evalf(), dtype=float)
         return gains
 
-    def symbolic_errors(self, M, c, g, S, e, de, dqd, ddqd) -> IM:
-        """Return the torque from matrices ``M, c, g, S`` and columns ``e, de, dqd, ddqd``."""
+    def symbolic_errors(self, M, c, g, S, e, de, dqd, ddqd, friction=None) -> IM:
+        """Return the torque from matrices ``M, c, g, S`` and columns ``e, de, dqd, ddqd``.
+
+        ``friction`` (n x 1, optional): the joint friction of the model, added by the
+        model-based laws (feedback linearization, Paden-Panja, Slotine-Li).
+        """
         col = sp.Matrix
+        f = col(friction) if friction is not None else sp.zeros(col(g).rows, 1)
         terms = _Terms(col(M), col(c), col(g), col(S), col(e), col(de), col(dqd), col(ddqd),
-                       mv=lambda A, v: A * v, kv=lambda K, v: K * v)
+                       mv=lambda A, v: A * v, kv=lambda K, v: K * v, f=f)
         return IM(self._torque(terms, self._symbolic_gains()))
 
     def symbolic(self, eom) -> IM:
@@ -176,7 +182,8 @@ class TrackingLaw:
         q, dq, _ = joint_symbols(n)
         qd, dqd, ddqd = (sp.Matrix(s) for s in reference_symbols(n))
         e, de = qd - sp.Matrix(q), dqd - sp.Matrix(dq)
-        return self.symbolic_errors(eom.M, eom.c, eom.g, eom.S, e, de, dqd, ddqd)
+        return self.symbolic_errors(eom.M, eom.c, eom.g, eom.S, e, de, dqd, ddqd,
+                                    getattr(eom, "friction", None))
 
     def compute_torque(self, dynamics, q: np.ndarray, dq: np.ndarray, qd: np.ndarray,
                        dqd: np.ndarray, ddqd: np.ndarray) -> np.ndarray:
@@ -188,11 +195,13 @@ class TrackingLaw:
         """
         gains = self._numeric_gains
         q, dq = np.asarray(q, float), np.asarray(dq, float)
+        friction = getattr(dynamics, "friction_torque", None)
         terms = _Terms(dynamics.M(q), dynamics.c(q, dq), dynamics.g(q), dynamics.S(q, dq),
                        np.asarray(qd, float) - q, np.asarray(dqd, float) - dq,
                        np.asarray(dqd, float), np.asarray(ddqd, float),
                        mv=lambda A, v: np.einsum("...ij,...j->...i", A, v),
-                       kv=lambda K, v: v @ K.T)
+                       kv=lambda K, v: v @ K.T,
+                       f=friction(dq) if friction is not None else np.zeros_like(dq))
         return self._torque(terms, gains)
 
 
@@ -209,7 +218,8 @@ class FeedbackLinearization(TrackingLaw):
                               r"c(q, \dot q) + g(q)")
 
     def _torque(self, x: _Terms, k: dict) -> Any:
-        return x.mv(x.M, x.ddqd + x.kv(k["Kd"], x.de) + x.kv(k["Kp"], x.e)) + x.c + x.g
+        return (x.mv(x.M, x.ddqd + x.kv(k["Kd"], x.de) + x.kv(k["Kp"], x.e)) + x.c + x.g
+                + x.f)
 
 
 @dataclass(frozen=True)
@@ -227,7 +237,7 @@ class PadenPanja(TrackingLaw):
                               r"K_D \dot e + K_P e")
 
     def _torque(self, x: _Terms, k: dict) -> Any:
-        return (x.mv(x.M, x.ddqd) + x.mv(x.S, x.dqd) + x.g + x.kv(k["Kd"], x.de)
+        return (x.mv(x.M, x.ddqd) + x.mv(x.S, x.dqd) + x.g + x.f + x.kv(k["Kd"], x.de)
                 + x.kv(k["Kp"], x.e))
 
 
@@ -257,7 +267,7 @@ class SlotineLi(TrackingLaw):
         dqr = x.dqd + x.kv(lam, x.e)
         ddqr = x.ddqd + x.kv(lam, x.de)
         s = x.de + x.kv(lam, x.e)
-        return x.mv(x.M, ddqr) + x.mv(x.S, dqr) + x.g + x.kv(k["Kd"], s)
+        return x.mv(x.M, ddqr) + x.mv(x.S, dqr) + x.g + x.f + x.kv(k["Kd"], s)
 
 
 @dataclass(frozen=True)

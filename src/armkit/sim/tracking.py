@@ -7,13 +7,18 @@ own model (:mod:`armkit.control.parametric`): the model rewritten in the dynamic
 coefficients :math:`a_i` (:mod:`armkit.model.coefficients`) evaluated at the true values or
 at perturbed ones (e.g. every :math:`a_i` off by ±20 %). All runs are integrated together
 as one batch, so the compiled model functions are called once per stage for every law and
-model. See ``docs/tracking-control.md``.
+model. With a drive train (``docs/drive-train.md``) the plant integrates
+:math:`(M + B_m)\ddot q + c + g + F_v\dot q + F_s\,\mathrm{sgn}(\dot q) = u`, Coulomb friction
+exactly (:math:`\mathrm{sgn}(0) = 0`, no stiction, no smoothing: a fixed step chatters at
+most one step around a velocity reversal), and the model-based laws compensate the plant's
+friction at the measured velocity (their perturbed models change the link coefficients
+only). See ``docs/tracking-control.md``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping, Protocol, Sequence
+from typing import Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -55,6 +60,10 @@ class _Snapshot:
     c_: np.ndarray
     g_: np.ndarray
     S_: np.ndarray
+    f_: np.ndarray | None = None
+
+    def friction_torque(self, dq):  # noqa: D102
+        return np.zeros_like(dq) if self.f_ is None else self.f_
 
     def M(self, q):  # noqa: N802, D102
         return self.M_
@@ -237,7 +246,8 @@ def simulate_tracking(plant: Plant, controller: ParametricModel, cases: Sequence
     schedule = _Schedule(steps=steps, h=dt / substeps, substeps=substeps,
                          record_every=record_every * substeps, sampled=sampled)
     values = np.stack([np.asarray(c.values, float) for c in cases])
-    torque = _BatchTorque.build(controller.bind(values), cases, trajectory)
+    torque = _BatchTorque.build(controller.bind(values), cases, trajectory,
+                                getattr(plant, "friction_torque", None))
     x0 = np.tile(np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)]),
                  (len(cases), 1))
     history = _integrate(plant, torque, x0, schedule, progress)
@@ -264,10 +274,12 @@ class _BatchTorque:
     groups: Mapping[int, list[int]]  # law index -> rows of the batch that use it
     trajectory: JointTrajectory
     shape: tuple[int, int]
+    friction: Callable[[np.ndarray], np.ndarray] | None = None  # the plant's, compensated
 
     @staticmethod
     def build(model: BoundModel, cases: Sequence[TrackingCase],
-              trajectory: JointTrajectory) -> "_BatchTorque":
+              trajectory: JointTrajectory,
+              friction: Callable[[np.ndarray], np.ndarray] | None = None) -> "_BatchTorque":
         groups: dict[int, list[int]] = {}
         laws: list[TrackingLaw] = []
         for b, case in enumerate(cases):
@@ -276,14 +288,17 @@ class _BatchTorque:
                 laws.append(case.law)
                 key = len(laws) - 1
             groups.setdefault(key, []).append(b)
-        return _BatchTorque(model, tuple(laws), groups, trajectory, (len(cases), trajectory.n))
+        return _BatchTorque(model, tuple(laws), groups, trajectory, (len(cases), trajectory.n),
+                            friction)
 
     def __call__(self, time: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         qd, dqd, ddqd = self.trajectory.sample(time)
         snap = _Snapshot(*self.model.terms(q, dq))
+        f = None if self.friction is None else self.friction(dq)
         u = np.empty(self.shape)
         for key, rows in self.groups.items():
-            sub = _Snapshot(snap.M_[rows], snap.c_[rows], snap.g_[rows], snap.S_[rows])
+            sub = _Snapshot(snap.M_[rows], snap.c_[rows], snap.g_[rows], snap.S_[rows],
+                            None if f is None else f[rows])
             u[rows] = self.laws[key].compute_torque(sub, q[rows], dq[rows], qd, dqd, ddqd)
         return u
 

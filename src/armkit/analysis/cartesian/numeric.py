@@ -70,7 +70,8 @@ class CartesianFunctions:
         q = ci.robot.q
         params = dict(ci.robot.params if params is None else params)
         if ci.M is None:  # the numeric route: M(q) summed in numbers, configuration by one
-            robot = replace(ci.robot, params=MappingProxyType(params))
+            robot = ci.robot if dict(ci.robot.params) == params else replace(
+                ci.robot, params=MappingProxyType(params))
             missing = _unvalued(robot)
             if missing:
                 raise MissingValueError(f"M(q) needs numeric values for {', '.join(missing)} "

@@ -36,6 +36,7 @@ wrist centre (no tool offset), :math:`J = (J_{11}\; 0)` and only the arm's facto
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal, Sequence
 
 import numpy as np
@@ -45,6 +46,7 @@ from armkit.model.kinematics import point_jacobian
 from armkit.model.robot import Robot
 from armkit.symbolic.budgets import CARTESIAN_TIDY, SINGULAR_FACTOR_TIDY
 from armkit.symbolic.tidy import tidy
+from armkit.symbolic.types import IM
 
 WRIST_TOL = 1e-9
 """Distance [m] below which the last three joint axes are taken to meet in one point."""
@@ -103,16 +105,22 @@ def inertia_at(robot: Robot, q: Sequence[float] | np.ndarray) -> np.ndarray:
     evaluated at ``q`` (no simplification).
     """
     M = np.zeros((robot.n, robot.n))
-    for body in robot.bodies:
-        Jv = _numeric(point_jacobian(robot, body.com), robot, q)
-        Jw = _numeric(body.angular_jacobian, robot, q)
-        R = _numeric(body.rotation, robot, q)
-        inertia = _numeric(body.inertia, robot, q)
-        mass = float(_numeric(sp.Matrix([body.mass]), robot, q)[0, 0])
-        M += mass * Jv.T @ Jv + Jw.T @ R @ inertia @ R.T @ Jw
+    for mass, inertia, Jv, Jw, R in _body_pieces(robot):
+        Jv_, Jw_, R_ = (_numeric(x, robot, q) for x in (Jv, Jw, R))
+        M += mass * Jv_.T @ Jv_ + Jw_.T @ R_ @ inertia @ R_.T @ Jw_
     if robot.drive is not None:
         M += _numeric(robot.drive.reflected_inertia, robot, q)
     return 0.5 * (M + M.T)
+
+
+@lru_cache(maxsize=8)
+def _body_pieces(robot: Robot) -> tuple[tuple[float, np.ndarray, IM, IM, IM], ...]:
+    """Per body: mass, inertia (numbers), COM Jacobian, angular Jacobian, rotation (q)."""
+    zero = [0.0] * robot.n
+    return tuple((float(_numeric(sp.Matrix([body.mass]), robot, zero)[0, 0]),
+                  _numeric(body.inertia, robot, zero),
+                  IM(sp.Matrix(point_jacobian(robot, body.com)).subs(dict(robot.params))),
+                  body.angular_jacobian, body.rotation) for body in robot.bodies)
 
 
 def spherical_wrist(robot: Robot, seed: int = 0) -> bool:

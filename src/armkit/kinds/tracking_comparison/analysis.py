@@ -65,6 +65,7 @@ class LawModel:
     symbols: tuple[sp.Symbol, ...]
     definitions: tuple[sp.Expr, ...]
     findings: tuple[str, ...] = ()
+    friction: IM | None = None
 
 
 def law_model(eom: EquationsOfMotion) -> LawModel:
@@ -75,12 +76,12 @@ def law_model(eom: EquationsOfMotion) -> LawModel:
     except CoefficientsUnavailable as exc:
         return LawModel(eom.M, eom.c, eom.g, eom.S, (), (), (
             f"Dynamic coefficients not available ({exc}); the analysis uses the link "
-            "parameters directly.",))
+            "parameters directly.",), eom.friction)
     S = christoffel_factor(k.M, robot.q, robot.dq)
     check = (sp.Matrix(S) * sp.Matrix(robot.dq) - sp.Matrix(k.c)).applyfunc(sp.expand)
     warning = (("Warning: S(q, q̇) q̇ rebuilt from M(a) differs from c(a).",)
                if any(e != 0 for e in check) else ())
-    return LawModel(k.M, k.c, k.g, S, k.symbols, k.definitions, warning)
+    return LawModel(k.M, k.c, k.g, S, k.symbols, k.definitions, warning, eom.friction)
 
 
 def parameter_values(eom: EquationsOfMotion) -> tuple[dict[sp.Symbol, float],
@@ -249,9 +250,10 @@ def evaluate_instant(robot: Robot, model: LawModel, trajectory: JointTrajectory,
              **dict(zip(robot.dq, dq_star, strict=True))}
     Mx, cx, gx, Sx = (with_float_trig(sp.Matrix(m).subs(state)) for m in (model.M, model.c, model.g,
                                                               model.S))
+    fx = None if model.friction is None else sp.Matrix(model.friction).subs(state)
     fbl, glb = FeedbackLinearization(Kp, Kd), PadenPanja(Kp, Kd)
-    u_f = fbl.symbolic_errors(Mx, cx, gx, Sx, e, de, dqd, ddqd).applyfunc(sp.expand)
-    u_g = glb.symbolic_errors(Mx, cx, gx, Sx, e, de, dqd, ddqd).applyfunc(sp.expand)
+    u_f = fbl.symbolic_errors(Mx, cx, gx, Sx, e, de, dqd, ddqd, fx).applyfunc(sp.expand)
+    u_g = glb.symbolic_errors(Mx, cx, gx, Sx, e, de, dqd, ddqd, fx).applyfunc(sp.expand)
     delta = fbl_minus_glb(Mx, Sx, e, de, Kp, Kd).applyfunc(sp.expand)
     return Instant(at.t, IM(qd), IM(dqd), IM(ddqd), IM(q_star), IM(dq_star), IM(e), IM(de),
                    IM(Mx), IM(cx), IM(gx), IM(Sx), IM(u_f), IM(u_g), IM(delta), IM(Kp), IM(Kd),
