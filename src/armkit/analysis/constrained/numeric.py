@@ -166,11 +166,16 @@ class ConstrainedModel:
     @staticmethod
     def build(completion: Completion, eom: EquationsOfMotion,
               params: Mapping[sp.Symbol, float] | None = None) -> "ConstrainedModel":
-        """Compile from a completion and the robot's equations of motion."""
+        r"""Compile from a completion and the robot's equations of motion.
+
+        A drive train's joint friction joins ``c`` (a velocity term of the same place in
+        :math:`F^T(u - c - g - M \dot F v)`); ``M`` already holds :math:`B_m`.
+        """
         params = dict(eom.robot.params) if params is None else dict(params)
         q, dq = eom.robot.q, eom.robot.dq
         M = compiled(eom.M, [q], params, "M(q)")
-        c = compiled(eom.c, [q, dq], params, "c(q, dq)")
+        velocity = eom.c if eom.friction is None else sp.Matrix(eom.c) + sp.Matrix(eom.friction)
+        c = compiled(velocity, [q, dq], params, "c(q, dq)")
         g = compiled(eom.g, [q], params, "g(q)")
         U = compiled(sp.Matrix([[eom.potential]]), [q], params, "U(q)")
         return ConstrainedModel(NumericConstraints.from_completion(completion, params), M,

@@ -160,7 +160,9 @@ def _reduced(completion: Completion, inertia: str, model_eom: EquationsOfMotion 
         generic = reduced_dynamics(completion, generic_inertia(completion.constraints.n),
                                    inertia="generic")
     if model_eom is not None:
-        model = reduced_dynamics(completion, model_eom.M, model_eom.c, model_eom.g, "model")
+        velocity = model_eom.c if model_eom.friction is None else (
+            sp.Matrix(model_eom.c) + sp.Matrix(model_eom.friction))   # joint friction with c
+        model = reduced_dynamics(completion, model_eom.M, velocity, model_eom.g, "model")
     if generic is None and model is None:
         raise ModelError("inertia 'model' needs a [robot] with mass data for every link")
     return generic, model
