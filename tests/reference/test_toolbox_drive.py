@@ -185,3 +185,15 @@ def test_puma_rne_matches_the_toolbox_at_random_states(puma, puma_u):
         dq, ddq = rng.uniform(-2, 2, (2, 6))
         # the compact route rounds its coefficients to 12 significant digits
         assert relative(puma_u(q, dq, ddq)[:, 0], toolbox.rne(q, dq, ddq)) < 1e-11
+
+
+def test_stanford_inertia_x_and_singular_set(stanford):
+    robot, toolbox = stanford
+    ci = cartesian_inertia(robot, "pose")
+    assert sorted(f.role for f in ci.decoupling.factors) == ["arm", "shoulder", "wrist"]
+    functions = CartesianFunctions.compile(ci)
+    f = sp.lambdify([robot.q], ci.detJ)
+    for q in random_q(toolbox, np.random.default_rng(8), 3):
+        assert relative(evaluate(functions, q).Mp, toolbox.inertia_x(q, representation=None)
+                        ) < 1e-9
+        assert abs(f(q) - np.linalg.det(toolbox.jacob0(q))) < 1e-12 * max(1.0, abs(f(q)))

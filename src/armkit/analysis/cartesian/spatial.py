@@ -155,7 +155,7 @@ def _polynomial(expr: sp.Expr, robot: Robot) -> tuple[sp.Expr, dict]:
     return expanded.xreplace(names), {v: k for k, v in names.items()}
 
 
-def _factors(det: sp.Expr, robot: Robot) -> tuple[sp.Expr, list[sp.Expr]]:
+def _factors(det: sp.Expr, robot: Robot) -> tuple[sp.Expr, list[tuple[sp.Expr, int]]]:
     """Factor ``det`` exactly; drop factors that are constant on the circle (c² + s²)."""
     poly, back = _polynomial(det, robot)
     constant, found = sp.factor_list(poly)
@@ -170,7 +170,7 @@ def _factors(det: sp.Expr, robot: Robot) -> tuple[sp.Expr, list[sp.Expr]]:
             continue
         if SINGULAR_FACTOR_TIDY.allows(sp.count_ops(trig)):
             trig = tidy(trig, CARTESIAN_TIDY)
-        kept.extend([trig] * power)
+        kept.append((trig, int(power)))
     return constant, kept
 
 
@@ -205,11 +205,13 @@ def decoupling(robot: Robot) -> Decoupling | None:
     J22 = sp.Matrix.hstack(*(sp.Matrix(robot.frames[j][:3, 2]) for j in (3, 4, 5))).subs(q[0], 0)
     k_arm, arm = _factors(J11.det(method="berkowitz"), robot)
     k_wrist, wrist = _factors(J22.det(method="berkowitz"), robot)
-    factors = (*(_role(f, robot, False) for f in arm), *(_role(f, robot, True) for f in wrist))
+    factors = (*(_role(f, robot, False) for f, _ in arm),
+               *(_role(f, robot, True) for f, _ in wrist))
     rng = np.random.default_rng(2)
     tip_at_wrist = all(np.linalg.norm(_numeric(sp.Matrix(robot.tip) - centre, robot, x))
                        < WRIST_TOL for x in rng.uniform(-np.pi, np.pi, (3, robot.n)))
-    return Decoupling(k_arm * sp.Mul(*arm), k_wrist * sp.Mul(*wrist), factors, tip_at_wrist)
+    return Decoupling(k_arm * sp.Mul(*(f**k for f, k in arm)),
+                      k_wrist * sp.Mul(*(f**k for f, k in wrist)), factors, tip_at_wrist)
 
 
 __all__ = ["Decoupling", "NamedFactor", "decoupling", "inertia_at", "spherical_wrist"]
