@@ -98,6 +98,8 @@ def _results(general: GeneralDifference, instant: Instant, larger: list[str],
         g_at_t=instant.g, larger=larger,
         conditions=[sp.StrictGreaterThan(c, 0) for c in instant.conditions])
     model = instant.model
+    if model.friction is not None:   # the joint friction, compensated by FBL and GLB alike
+        results["friction"] = model.friction
     if model.symbols:
         results["coefficients"] = {str(a): d for a, d in zip(model.symbols, model.definitions,
                                                              strict=True)}
