@@ -197,3 +197,21 @@ def test_stanford_inertia_x_and_singular_set(stanford):
         assert relative(evaluate(functions, q).Mp, toolbox.inertia_x(q, representation=None)
                         ) < 1e-9
         assert abs(f(q) - np.linalg.det(toolbox.jacob0(q))) < 1e-12 * max(1.0, abs(f(q)))
+
+
+def test_puma_closed_form_singularities_make_the_toolbox_jacobian_singular(puma):
+    from armkit.analysis.cartesian.conditions import singular_set
+
+    robot, toolbox = puma
+    found = {s.name.split()[0]: s for s in singular_set(cartesian_inertia(robot, "pose"))}
+    assert set(found) == {"elbow", "shoulder", "wrist"}
+    q = np.array([0.2, 0.4, 0.3, 0.1, 0.7, 0.5])
+    scale = abs(np.linalg.det(toolbox.jacob0(q)))
+    for name, joint in (("elbow", 2), ("shoulder", 1), ("wrist", 4)):
+        (solution,) = found[name].solutions
+        text = solution.split(" = ")[1].split(" (any")[0]
+        rhs = sp.sympify(text.replace(" + k*pi", "").replace("k*pi", "0"))
+        at = q.copy()
+        values = {sp.Symbol(s.name): v for s, v in zip(robot.q, q, strict=True)}
+        at[joint] = float(rhs.subs(values))
+        assert abs(np.linalg.det(toolbox.jacob0(at))) < 1e-12 * scale, name

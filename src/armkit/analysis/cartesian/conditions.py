@@ -25,6 +25,7 @@ import numpy as np
 import sympy as sp
 
 from armkit.analysis.cartesian.inertia import CartesianInertia
+from armkit.analysis.cartesian.spatial import harmonic_solution
 from armkit.symbolic.budgets import (
     CARTESIAN_TIDY,
     ISOTROPY_AT_POINT,
@@ -142,7 +143,13 @@ def _decoupled_set(ci: CartesianInertia) -> tuple[Singularity, ...]:
     q = ci.robot.q
     if found is not None and (ci.square or (ci.m == 3 and found.tip_at_wrist)):
         factors = [f for f in found.factors if ci.square or f.role != "wrist"]
-        return tuple(_solve_factor(f.expr, q, f.description) for f in factors)
+        out = []
+        for f in factors:
+            closed = harmonic_solution(f.expr, ci.robot)
+            out.append(Singularity(f"{sp.sstr(f.expr)} = 0", f.expr, (closed,), "",
+                                   f.description) if closed else
+                       _solve_factor(f.expr, q, f.description))
+        return tuple(out)
     why = ("the last three joint axes do not meet in one point" if found is None else
            "the tip is not the wrist centre")
     return (Singularity("rank J < m", sp.nan, (), f"not derived symbolically ({why}; "

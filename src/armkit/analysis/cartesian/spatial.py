@@ -192,6 +192,34 @@ def _role(factor: sp.Expr, robot: Robot, wrist: bool) -> NamedFactor:
                        "direction)")
 
 
+def harmonic_solution(factor: sp.Expr, robot: Robot) -> str:
+    r"""Solve a factor :math:`A\sin q_k + B\cos q_k = 0` for one of its revolute joints.
+
+    The joints are tried from the last; returns ``"q2 = atan2(-B, A) + k*pi"`` (``A``, ``B``
+    in the other joints), or ``""`` when the factor has that form in none of them.
+    """
+    joints = [i for i, (qi, kind) in enumerate(zip(robot.q, robot.joint_types, strict=True))
+              if kind == "R" and factor.has(qi)]
+    poly, back = _polynomial(factor, robot)
+    for k in reversed(joints):
+        c, s = sp.Symbol(f"c{k + 1}", real=True), sp.Symbol(f"s{k + 1}", real=True)
+        try:
+            P = sp.Poly(poly, s, c)
+        except sp.PolynomialError:
+            continue
+        if P.total_degree() != 1 or P.coeff_monomial(1) != 0:
+            continue
+        A = tidy(P.coeff_monomial(s).xreplace(back), CARTESIAN_TIDY)
+        B = tidy(P.coeff_monomial(c).xreplace(back), CARTESIAN_TIDY)
+        qk = robot.q[k]
+        others = [sp.sstr(q) for q in robot.q if q != qk and not (A.has(q) or B.has(q))]
+        free = f" (any {', '.join(others)})" if others else ""
+        angle = sp.atan2(-B, A)
+        base = "k*pi" if angle == 0 else f"{sp.sstr(angle)} + k*pi"
+        return f"{qk} = {base}{free}"
+    return ""
+
+
 def decoupling(robot: Robot) -> Decoupling | None:
     r"""Return the decoupled, factored :math:`\det J` of a six-joint arm with a spherical wrist.
 
@@ -214,4 +242,5 @@ def decoupling(robot: Robot) -> Decoupling | None:
                       k_wrist * sp.Mul(*(f**k for f, k in wrist)), factors, tip_at_wrist)
 
 
-__all__ = ["Decoupling", "NamedFactor", "decoupling", "inertia_at", "spherical_wrist"]
+__all__ = ["Decoupling", "NamedFactor", "decoupling", "harmonic_solution", "inertia_at",
+           "spherical_wrist"]
