@@ -62,16 +62,23 @@ def drive_step(eom: EquationsOfMotion) -> tuple[Step, ...]:
     equations = []
     if eom.rotor_inertia is not None:
         equations.append(rf"B_m = \mathrm{{diag}}(k_{{r,i}}^2 I_{{m,i}}) = "
-                         rf"{latex(eom.rotor_inertia)}")
+                         rf"{latex(_decimal(eom.rotor_inertia, eom))}")
     if eom.friction is not None and printable(eom.friction):
         equations.append(rf"F_v \dot q + F_s \mathrm{{sgn}}(\dot q) = "
-                         rf"{latex(eom.friction)}")
+                         rf"{latex(_decimal(eom.friction, eom))}")
     return (Step("Drive train and friction",
                  r"The motors add their reflected rotor inertia to the links' inertia and the "
                  r"joints their friction: $(M(q) + B_m)\ddot q + c(q, \dot q) + g(q) + "
                  r"F_v \dot q + F_s \mathrm{sgn}(\dot q) = u$ (rotor gyroscopic "
                  r"coupling neglected; the inertia matrix shown above and below is "
                  r"$M(q) + B_m$):", tuple(equations)),)
+
+
+def _decimal(matrix: sp.MatrixBase, eom: EquationsOfMotion) -> sp.Matrix:
+    """Numbers-only drive terms in 6 significant digits (exact rationals read badly)."""
+    if sp.Matrix(matrix).free_symbols <= set(eom.robot.dq):
+        return sp.Matrix(matrix).evalf(6)
+    return sp.Matrix(matrix)
 
 
 def coefficients_step(coefficients: DynamicCoefficients) -> Step:
