@@ -3,8 +3,11 @@
 import json
 
 import numpy as np
+import pytest
 
 from armkit.cli import main
+
+pytestmark = pytest.mark.slow  # a whole solve through the command line
 
 SPEC = """armkit = 1
 kind = "dynamics"
