@@ -172,6 +172,12 @@ SPATIAL_CHAIN_TIDY = TidyBudget(
     "rewrites grow with the number of terms), and an unexpanded input above four times "
     "this size is kept as it is.",
     strategy="spatial-chain")
+CARTESIAN_SYMBOLIC_INVERSION = Budget(
+    "Cartesian symbolic inversion", 600,
+    "A spatial arm's M_p = (J M^-1 J^T)^-1 is inverted symbolically only with at most 3 "
+    "joints and a task Jacobian of at most this size; beyond, M(q) + B_m is summed in "
+    "numbers at the evaluation point and M_p follows by a linear solve (the Puma 560's "
+    "symbolic M alone has tens of thousands of operations, its adjugate takes minutes).")
 
 # -- steps inside the strategies ------------------------------------------------------------
 CONSTRAINED_FACTOR = Budget(
@@ -313,7 +319,8 @@ FEATURE_EXPAND = TidyBudget(
 __all__ = [
     "Budget", "CARTESIAN_COLLECT_FACTOR", "CARTESIAN_FACTOR_RESULT",
     "CARTESIAN_FACTOR_TRIG_FREE", "CARTESIAN_PRODUCT_TO_SUM", "CARTESIAN_RATIO_FACTOR",
-    "CARTESIAN_REFERENCE_SIMPLIFY", "CARTESIAN_TIDY", "COEFFICIENT_GROUPING",
+    "CARTESIAN_REFERENCE_SIMPLIFY", "CARTESIAN_SYMBOLIC_INVERSION", "CARTESIAN_TIDY",
+    "COEFFICIENT_GROUPING",
     "CONSTRAINED_CANCEL", "CONSTRAINED_FACTOR", "CONSTRAINED_SINGULAR_SOLVE",
     "CONSTRAINED_STEP_PRINT", "CONSTRAINED_TIDY", "CONSTRAINED_TRIG_EXPAND",
     "CONSTRAINED_TRIG_EXPAND_FACTOR", "DYNAMICS_STEP_PRINT", "FEATURE_EXPAND",

@@ -72,7 +72,7 @@ def computed_answers(inputs: CartesianInertiaInputs, derivation: Derivation,
     if ci.Mp is not None:
         symbolic.update(mp_elements(ci.Mp, ci.m))
     symbolic.update({f"T{i}": T for i, T in enumerate(derivation.energies, start=1)})
-    symbolic["T"] = sum(derivation.energies, sp.Integer(0))
+    symbolic["T"] = sum(derivation.energies, sp.Integer(0)) if derivation.energies else None
     at_q = {} if inputs.q is None else dict(zip(robot.q, inputs.q, strict=True))
     subs = {**dict(robot.params), **at_q}
     if isinstance(numbers, NoNumbers):

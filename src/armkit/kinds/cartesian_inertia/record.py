@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
 from armkit.kinds.cartesian_inertia.analysis import (
     Derivation,
@@ -23,14 +24,20 @@ from armkit.symbolic.latex import equation
 
 UNDEFINED = "does not exist: J is singular at q*"
 NOT_SQUARE = "not defined (J is not square)"
+NUMERIC_ONLY = "not derived symbolically (numeric route): see M_value"
 
 
 def symbolic_results(derivation: Derivation) -> dict[str, Any]:
     """Return ``M``, ``p``, ``J``, ``detJ``, the singular set, ``Mp``, energies, isotropy."""
     ci, singular, isotropy = derivation.ci, derivation.singular, derivation.isotropy
-    results: dict[str, Any] = {"M": ci.M, "p": ci.p, "J": ci.J, "detJ": ci.detJ}
+    results: dict[str, Any] = {"M": ci.M if ci.M is not None else NUMERIC_ONLY, "p": ci.p,
+                               "J": ci.J, "detJ": ci.detJ if ci.detJ != sp.nan else
+                               "not derived symbolically (numeric route)"}
     results["detJ_meaning"] = (r"the determinant $\det J$" if ci.square else
                                r"$\det(J J^T)$ ($J$ is not square)")
+    if ci.numeric_route:
+        results["route"] = f"numeric: {ci.route}"
+        results["singularity_names"] = [s.name for s in singular]
     results["singularities"] = [s.condition_tex for s in singular]
     results["singular_configurations"] = [t for s in singular
                                           for t in (s.solutions_tex or s.solutions)]
@@ -98,10 +105,13 @@ def symbolic_findings(derivation: Derivation) -> tuple[str, ...]:
                 "cannot move in every task direction, e.g. zero-length links): M_p is "
                 "undefined everywhere, so no isotropy is claimed.",)
     found = []
+    if derivation.ci.numeric_route:
+        found.append(f"M_p in numbers only: {derivation.ci.route}.")
     for s in derivation.singular:
         named = ("; ".join(s.solutions_tex or s.solutions) if s.solutions
                  else (s.note or "not solved"))
-        found.append(f"$J$ is singular where {s.condition_tex} ({named}).")
+        what = f"{s.name}: " if s.name else ""
+        found.append(f"{what}$J$ is singular where {s.condition_tex} ({named}).")
     isotropy = derivation.isotropy
     where = isotropy_where(isotropy)
     if isotropy.note:
