@@ -42,7 +42,7 @@ def spatial():
 def test_spatial_relations_are_exact_and_the_base_regressor_has_full_rank(spatial):
     arm, coefficients, base = spatial
     assert base.method == "symbolic"
-    assert 0 < base.rank < len(coefficients.symbols)
+    assert 0 < base.rank <= len(coefficients.symbols)  # the tidied chain may leave none dependent
     Y = sp.Matrix(coefficients.regressor)
     rng = np.random.default_rng(7)
     W = _stacked(Y, arm, rng)

@@ -115,6 +115,8 @@ def solve(inputs: AvoidanceInputs, context: SolveContext) -> ProblemResult:
                 + sweep_findings(sweep))
     ranking = rank(sweep.metrics)
     modes = {n: failure_modes(m, np.arange(sweep.episodes)) for n, m in sweep.metrics.items()}
+    modes = {n: {**m, "mode": m["mode"] and m["mode"].replace("_", " ")}  # in words
+             for n, m in modes.items()}
     results = record_results(scenario, case, sweep, tracking)
     results["ranking"], results["failure_modes"] = ranking, modes
 
