@@ -120,7 +120,8 @@ def test_a_symbolic_cartesian_inertia_problem_needs_no_evaluate(tmp_path):
     status, out, err = run(["solve", str(spec), "-o", str(tmp_path / "out"), "--json-only"])
     assert status == 0, err
     assert out == "" and err == ""  # --json-only: nothing but errors
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["results.json"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [".armkit-manifest.json",
+                                                                     "results.json"]
     problem = json.loads((tmp_path / "out" / "results.json").read_text())["problems"][0]
     assert problem["status"] == "solved" and problem["figures"] == []
     results = problem["results"]

@@ -99,7 +99,7 @@ def mpl_text(text: str) -> str:
 
     Examples
     --------
-    >>> mpl_text("cost $5")
-    'cost \$5'
+    >>> print(mpl_text("cost $5"))
+    cost \$5
     """
     return str(text).replace("$", r"\$")
