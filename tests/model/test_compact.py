@@ -13,8 +13,9 @@ import pytest
 import sympy as sp
 
 from armkit.model import DHLink, PlanarLink, derive_dynamics, dh_chain, planar_chain
-from armkit.model.compact import Fourier, from_sympy, numeric_chain_dynamics
+from armkit.model.compact import Fourier, from_sympy
 from armkit.model.kinematics import point_jacobian
+from armkit.model.series import numeric_chain_dynamics
 from armkit.numeric.evaluate import numeric_function
 from armkit.symbolic.factor import cheap_factor, factor_separable
 
@@ -91,7 +92,7 @@ def test_fourier_arithmetic_and_conversion():
     np.testing.assert_allclose(product(points), f(*points.T) * derivative, atol=1e-6)
     unit = Fourier.wave(3, 0) * Fourier.wave(3, 0) + \
         Fourier.wave(3, 0, sine=True) * Fourier.wave(3, 0, sine=True)
-    assert unit.to_sympy(q) == sp.Float(1.0) and len(unit.a) == 1 and not unit.k.any()
+    assert float(unit.to_sympy(q)) == 1.0 and len(unit.a) == 1 and not unit.k.any()
 
 
 @pytest.mark.slow

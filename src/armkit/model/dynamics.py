@@ -18,11 +18,11 @@ from typing import Sequence
 import sympy as sp
 
 from armkit.errors import ModelError
-from armkit.model.compact import numeric_chain_dynamics
 from armkit.model.equations import EquationsOfMotion, SkewCheck
 from armkit.model.kinematics import point_jacobian
 from armkit.model.phasor import Phasors, TrigSeries
 from armkit.model.robot import Robot
+from armkit.model.series import numeric_chain_dynamics
 from armkit.symbolic.budgets import PLANAR_BODIES_TIDY
 from armkit.symbolic.tidy import tidy, tidy_matrix
 from armkit.symbolic.trig import collect_trig, trig_form
@@ -70,9 +70,9 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
     series, :class:`~armkit.model.phasor.TrigSeries`), each entry of M either collected
     by trigonometric terms or grouped link by link as ``I_i + m_i (...)``, whichever has
     fewer operations; planar bodies are tidied with
-    bounded simplification; revolute DH chains given with numbers only come out
-    collected by joint-angle sums (:mod:`armkit.model.compact`); other DH chains are
-    left unsimplified.
+    bounded simplification; spatial chains (DH rows or URDF, revolute and prismatic) given
+    with numbers only come out as Fourier sums collected by joint-angle sums
+    (:mod:`armkit.model.series`); DH chains with symbols are left unsimplified.
 
     Raises
     ------
@@ -92,7 +92,7 @@ def derive_dynamics(robot: Robot) -> EquationsOfMotion:
                         "every link or body to derive its dynamics")
     if robot.form == "planar" and all(b.com_phasors is not None for b in robot.bodies):
         return _planar_dynamics(robot)
-    if robot.form == "dh" and not robot.parameters and set(robot.joint_types) == {"R"}:
+    if robot.chain and robot.chain_bodies and not robot.parameters:
         return numeric_chain_dynamics(robot)  # numbers only: compact Fourier form
     n = robot.n
     form = robot.form
@@ -123,7 +123,7 @@ def _velocity_terms(M: sp.Matrix, q: Sequence[sp.Symbol], dq: Sequence[sp.Symbol
         for i in range(n):
             for j in range(n):
                 Ck[i, j] = sp.Rational(1, 2) * (dM[k][j][i] + dM[k][i][j] - dM[i][j][k])
-        if form != "dh":
+        if form not in ("dh", "urdf"):
             Ck = sp.Matrix(tidy_matrix(Ck, PLANAR_BODIES_TIDY)) if form == "bodies" else \
                 Ck.applyfunc(collect_trig)
         christoffel.append(IM(Ck))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import sympy as sp
 
@@ -53,6 +54,12 @@ class EquationsOfMotion:
     torque : ImmutableMatrix, shape (n, 1), optional
         ``M ddq + c + g`` in a compact collected form when the route provides one
         (read it through :attr:`u`).
+    skew : SkewCheck, optional
+        The skew-symmetry check when the route made it (read it through
+        :attr:`skew_check`).
+    series : ChainSeries, optional
+        The model as Fourier sums (numeric chains, :mod:`armkit.model.series`): exact
+        numeric evaluation without compiling the printed expressions.
     """
 
     robot: Robot
@@ -64,6 +71,8 @@ class EquationsOfMotion:
     kinetic: sp.Expr
     potential: sp.Expr
     torque: IM | None = None
+    skew: SkewCheck | None = None
+    series: Any = None
 
     @property
     def n(self) -> int:
@@ -93,6 +102,8 @@ class EquationsOfMotion:
         Symbolic (``N + Nᵀ`` expands to zero) when small enough, else numerically at
         20 seeded random states with random parameter values.
         """
+        if self.skew is not None:
+            return self.skew
         N = sp.Matrix(self.M_dot) - 2 * sp.Matrix(self.S)
         sym = N + N.T
         if SYMBOLIC_SKEW_CHECK.allows(sum(sp.count_ops(e) for e in sym)):

@@ -17,11 +17,12 @@ from typing import Literal, Mapping, Sequence
 import sympy as sp
 
 from armkit.errors import ModelError, PhysicalValueError
+from armkit.model.chain import ChainBody, ChainJoint
 from armkit.model.phasor import Phasors
 from armkit.model.symbols import as_expr, joint_symbols, t
 from armkit.symbolic.types import IM
 
-Form = Literal["planar", "dh", "bodies"]
+Form = Literal["planar", "dh", "bodies", "urdf"]
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class Robot:
 
     Attributes
     ----------
-    form : {"planar", "dh", "bodies"}
+    form : {"planar", "dh", "bodies", "urdf"}
     q : tuple of sympy.Symbol
         Joint variables ``q1..qn`` (``dq``, ``ddq`` are properties).
     joint_types : tuple of str
@@ -82,6 +83,13 @@ class Robot:
         Named points (``"joint1"``.., ``"tip"``), each (3, 1).
     params : mapping of sympy.Symbol to float
         Numeric values of parameters (symbols not listed stay symbolic).
+    chain : tuple of ChainJoint
+        The chain description (origin, axis, constant after the motion) of spatial chains
+        (DH and URDF; empty for planar forms): what the numeric routes read.
+    chain_bodies : tuple of ChainBody
+        Inertial data of each body in its own frame (spatial chains).
+    tool : ImmutableMatrix, shape (4, 4)
+        Tip frame in the last body frame (spatial chains).
     """
 
     name: str
@@ -98,6 +106,9 @@ class Robot:
     params: Mapping[sp.Symbol, float] = field(default_factory=dict)
     tip_phasors: Phasors | None = None
     inertial: bool = True
+    chain: tuple[ChainJoint, ...] = ()
+    chain_bodies: tuple[ChainBody, ...] = ()
+    tool: IM = field(default_factory=lambda: IM(sp.eye(4)))
 
     @property
     def n(self) -> int:
@@ -385,11 +396,16 @@ def dh_chain(links: Sequence[DHLink], *, tool: Sequence = (0, 0, 0),
     points["tip"] = _im(tip)
     planar = all(sp.simplify(link.alpha) == 0 for link in links) and all(
         lk.joint == "R" for lk in links)
+    chain = tuple(ChainJoint(lk.joint, after=_im(dh_transform(lk.a, lk.alpha, lk.d, lk.theta)))
+                  for lk in links)
     return Robot(name=name, form="dh", q=q, joint_types=tuple(lk.joint for lk in links),
                  bodies=tuple(bodies), frames=tuple(frames), tip=_im(tip),
                  tip_rotation=_im(transform[:3, :3]), gravity=_im(sp.Matrix(gravity)),
                  planar=planar, points=MappingProxyType(points),
-                 params=MappingProxyType(params))
+                 params=MappingProxyType(params), chain=chain,
+                 chain_bodies=tuple(ChainBody(as_expr(lk.mass), _im(sp.Matrix(lk.com)),
+                                              _im(lk.inertia)) for lk in links),
+                 tool=_im(homogeneous(sp.eye(3), sp.Matrix(tool))))
 
 
 # ------------------------------------------------------------------------------------------

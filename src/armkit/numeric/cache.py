@@ -20,13 +20,13 @@ import sympy as sp
 
 from armkit.model.dynamics import EquationsOfMotion, derive_dynamics
 
-CACHE_VERSION = "armkit-dynamics-3"
+CACHE_VERSION = "armkit-dynamics-4"
 """Bump when the derivation's output form changes (the key also hashes the source of the
 derivation modules, :data:`DERIVATION_MODULES`, so an edited derivation never reads a
 stale entry)."""
 
 DERIVATION_MODULES = ("dynamics.py", "compact.py", "phasor.py", "simplify.py", "robot.py",
-                      "kinematics.py")
+                      "kinematics.py", "chain.py", "series.py", "equations.py")
 
 SLOW_DERIVATION_S = 0.5
 """Derivations at least this slow [s] are stored on disk by :func:`cached_dynamics`."""
@@ -63,6 +63,11 @@ def content_key(robot, *extra: str) -> str:
     for body in robot.bodies:
         parts += [sp.srepr(x) for x in (body.mass, body.inertia, body.com, body.rotation,
                                         body.angular_jacobian)]
+    for joint in robot.chain:
+        parts += [joint.joint, sp.srepr(joint.origin), sp.srepr(joint.axis),
+                  sp.srepr(joint.after)]
+    for link in robot.chain_bodies:
+        parts += [sp.srepr(x) for x in (link.mass, link.com, link.inertia)]
     parts += [f"{sp.srepr(k)}={float(v)!r}"
               for k, v in sorted(robot.params.items(), key=lambda kv: str(kv[0]))]
     for part in (*parts, *extra):
@@ -108,7 +113,8 @@ def cached_dynamics(robot, *, min_seconds: float = SLOW_DERIVATION_S):
     eom = derive_dynamics(robot)
     if time.perf_counter() - start >= min_seconds:
         fields = dict(M=eom.M, c=eom.c, g=eom.g, S=eom.S, christoffel=eom.christoffel,
-                      kinetic=eom.kinetic, potential=eom.potential, torque=eom.torque)
+                      kinetic=eom.kinetic, potential=eom.potential, torque=eom.torque,
+                      skew=eom.skew, series=eom.series)
         try:
             write_atomic(path, pickle.dumps(fields, protocol=pickle.HIGHEST_PROTOCOL))
         except OSError:

@@ -54,7 +54,7 @@ KIND_SECTIONS: dict[str, tuple[str, ...]] = {
 """The top-level sections each kind reads besides :data:`COMMON_KEYS` (``docs/spec-format.md``)."""
 TOP_LEVEL_KEYS = set(COMMON_KEYS).union(*KIND_SECTIONS.values())
 """Every top-level key some kind reads; anything else is refused with a did-you-mean."""
-ROBOT_FORMS = ("planar", "dh", "bodies")
+ROBOT_FORMS = ("planar", "dh", "bodies", "urdf")
 """The robot forms of ``docs/spec-format.md``; ``[robot]`` holds exactly one."""
 MAX_SPEC_BYTES = 1_000_000
 """Largest spec file read [bytes]; real specs are a few kilobytes."""
@@ -271,7 +271,7 @@ def _unterminated_line(text: str) -> int | None:
 
 
 def robot_form(spec: "Spec") -> str:
-    r"""Return which robot form ``spec`` uses: ``"planar"``, ``"dh"`` or ``"bodies"``.
+    r"""Return which robot form ``spec`` uses: ``"planar"``, ``"dh"``, ``"bodies"`` or ``"urdf"``.
 
     Raises
     ------
@@ -293,13 +293,13 @@ def robot_form(spec: "Spec") -> str:
         got = "none" if value is None else kind_of(value)
         raise spec.error(("robot",), f"[robot] must be a table holding one robot form "
                          f"(expected [[robot.planar]], [[robot.dh]] or [[robot.bodies]] rows, "
-                         f"got {got})")
+                         f"or urdf = \"FILE.urdf\", got {got})")
     forms = [form for form in ROBOT_FORMS if form in value]
     if len(forms) != 1:
-        got = " and ".join(f"[[robot.{f}]]" for f in forms) or "none"
+        got = " and ".join("urdf" if f == "urdf" else f"[[robot.{f}]]" for f in forms) or "none"
         where = ("robot", forms[1]) if len(forms) > 1 else ("robot",)
         raise spec.error(where, "[robot] needs exactly one of [[robot.planar]], [[robot.dh]], "
-                         f"[[robot.bodies]] (expected one robot form, got {got})")
+                         f"[[robot.bodies]], urdf (expected one robot form, got {got})")
     return forms[0]
 
 
@@ -393,6 +393,21 @@ def _check_top_level(data: dict[str, Any], kind: str,
             raise fail((key,), f"'{key}' must be a string, got {kind_of(data[key])}")
 
 
+def urdf_spec(path: Path, source: str) -> Spec:
+    """Return the spec ``armkit solve ROBOT.urdf`` solves: kind ``dynamics`` on the URDF.
+
+    The robot form ``urdf`` with its defaults (the URDF's root as base, the default tip,
+    gravity ``(0, 0, -9.81)``); errors name the URDF file, without a line.
+    """
+    import json
+    from dataclasses import replace
+
+    text = (f"armkit = {SPEC_VERSION}\nkind = \"dynamics\"\n"
+            f"title = {json.dumps(path.stem + ' (URDF)')}\n[robot]\n"
+            f"urdf = {json.dumps(path.name)}\n")
+    return replace(parse_spec(text, source, path), lines={})
+
+
 def load_spec(path_or_name: str | Path) -> Spec:
     """Load a spec file, or a built-in problem such as ``exam-2020-09-11/ex3``.
 
@@ -407,6 +422,8 @@ def load_spec(path_or_name: str | Path) -> Spec:
     source = str(path_or_name)
     if "\x00" in source:
         raise SpecError("file name contains a NUL byte", source.replace("\x00", "\\0"))
+    if path.suffix.lower() == ".urdf" and path.is_file():
+        return urdf_spec(path, source)
     if not path.is_file():
         builtin = resolve_builtin(source)
         if builtin is not None and len(builtin) == 1:

@@ -1,10 +1,12 @@
 """Build a :class:`~armkit.model.robot.Robot` from a spec's ``[robot]`` section.
 
-docs/spec-format.md: exactly one of ``[[robot.planar]]``, ``[[robot.dh]]``, ``[[robot.bodies]]``.
+docs/spec-format.md: exactly one of ``[[robot.planar]]``, ``[[robot.dh]]``, ``[[robot.bodies]]``
+or ``urdf = "FILE.urdf"`` (docs/urdf.md).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Literal
 
 import sympy as sp
@@ -29,6 +31,7 @@ ROBOT_KEYS = {"name", "gravity", "tool", "q", "tip", "planar", "dh", "bodies"}
 PLANAR_KEYS = {"joint", "length", "com", "mass", "inertia", "angle", "name"}
 DH_KEYS = {"joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "name"}
 BODY_KEYS = {"name", "mass", "inertia", "com", "angle"}
+URDF_KEYS = {"name", "gravity", "urdf", "base", "tip"}
 MAX_JOINTS = 12
 
 
@@ -99,6 +102,8 @@ def robot_from_spec(spec: Spec) -> Robot:
     """
     form = robot_form(spec)
     robot = spec.table("robot")
+    if form == "urdf":
+        return _urdf_robot(spec, robot)
     robot.check_keys(ROBOT_KEYS)
     names = spec.names()
     name = robot.string("name", spec.title or "robot")
@@ -199,3 +204,33 @@ def _bodies_robot(spec: Spec, robot: Table, rows: list[Table], names, params,
     built = _wrap(robot, form, lambda: planar_bodies(q, bodies, tip, gravity=gravity,
                                                      params=params, name=name))
     return built, inertial
+
+
+def _urdf_robot(spec: Spec, robot: Table) -> Robot:
+    """Build the robot of ``[robot] urdf = "FILE.urdf"`` (path relative to the spec file).
+
+    ``base`` and ``tip`` name links (defaults in docs/urdf.md); ``gravity`` defaults to
+    ``(0, 0, -9.81)`` [m/s^2]. A URDF error is located at the key it concerns.
+    """
+    from armkit.model.urdf import read_urdf, urdf_robot
+
+    robot.check_keys(URDF_KEYS)
+    names = spec.names()
+    file_name = robot.string("urdf")
+    folder = spec.path.parent if spec.path is not None else Path.cwd()
+    path = Path(file_name) if Path(file_name).is_absolute() else folder / file_name
+    base = robot.string("base") if "base" in robot else None
+    tip = robot.string("tip") if "tip" in robot else None
+    gravity = robot.expr_vector("gravity", names, [0, 0, sp.Rational(-981, 100)], length=3)
+    if not path.is_file():
+        raise robot.error("urdf", f"URDF file not found: {path} (a path relative to the "
+                          "spec file)")
+    try:
+        chain = read_urdf(path, base, tip)
+    except ModelError as exc:
+        message = str(exc)
+        key = next((k for k in ("base", "tip") if message.startswith(k) and k in robot),
+                   "urdf")
+        raise robot.error(key, message) from None
+    name = robot.string("name", "") or chain.name
+    return urdf_robot(chain, gravity=gravity, name=name)

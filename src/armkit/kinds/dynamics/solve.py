@@ -17,13 +17,14 @@ from armkit.kinds import SolveContext
 from armkit.kinds.dynamics.inputs import DynamicsInputs
 from armkit.kinds.dynamics.references import compare_references, reference_findings
 from armkit.kinds.dynamics.steps import dynamics_steps
-from armkit.model import Robot, derive_dynamics
+from armkit.model import Robot
 from armkit.model.coefficients import (
     CoefficientsUnavailable,
     DynamicCoefficients,
     dynamic_coefficients,
 )
 from armkit.model.equations import EquationsOfMotion, SkewCheck
+from armkit.numeric.cache import cached_dynamics
 from armkit.numeric.evaluate import numeric_function
 from armkit.results import ProblemResult, Reference
 
@@ -60,7 +61,7 @@ class Evaluation:
 def solve(inputs: DynamicsInputs, context: SolveContext) -> ProblemResult:
     """Derive the model and evaluate it where ``[evaluate]`` asks."""
     spec, robot = inputs.spec, inputs.robot
-    eom = derive_dynamics(robot)
+    eom = cached_dynamics(robot)
     check = eom.skew_check
     grouping = group_coefficients(eom)
     evaluation = evaluate(inputs, eom)
@@ -99,6 +100,8 @@ def evaluate(inputs: DynamicsInputs, eom: EquationsOfMotion) -> Evaluation | Non
     q = state["q"]
     dq = state.get("dq", np.zeros(robot.n))
     ddq = state.get("ddq", np.zeros(robot.n))
+    if eom.series is not None:  # numeric chains: the Fourier sums, exactly, no compiling
+        return Evaluation(q, *eom.series.evaluate(q, dq, ddq))
     try:
         M = numeric_function(eom.M, [robot.q], params=robot.params, what="M(q)")(q)
         c = numeric_function(eom.c, [robot.q, robot.dq], params=robot.params,
