@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import sympy as sp
 
-from armkit.symbolic.budgets import LATEX_EXPORT
+from armkit.symbolic.budgets import LATEX_EXPORT, operation_count
 
 
 @dataclass(frozen=True)
@@ -174,10 +174,10 @@ def symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
 
     if isinstance(value, sp.MatrixBase):
         text = "Matrix(" + sp.sstr(value.tolist()) + ")"
-        ops = sum(sp.count_ops(e) for e in value)
+        ops = operation_count(value)
     else:
         text = sp.sstr(value)
-        ops = sp.count_ops(value)
+        ops = operation_count(value)
     if not LATEX_EXPORT.allows(ops):
         tex = rf"\text{{(expression of {ops} operations: see the sympy form)}}"
     else:

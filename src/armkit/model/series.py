@@ -30,6 +30,20 @@ Pose = tuple[Mat, Vec]
 
 SKEW_STATES = 20
 """Seeded random states at which Ṁ − 2S is checked for skew symmetry."""
+CLOSED_FORM_TERMS = 4000
+"""Largest number of Fourier terms in the upper triangle of M for which the closed form
+(M, the Christoffel symbols, c, S, g as SymPy) is derived; larger models (a 7-DOF arm
+with offsets and full inertia tensors: tens of thousands of terms) are evaluated in
+numbers only (:mod:`armkit.numeric.recursive`)."""
+
+
+class ClosedFormTooLarge(ModelError):
+    """The closed form of a numeric chain is over :data:`CLOSED_FORM_TERMS`."""
+
+    def __init__(self, terms: int):
+        super().__init__(f"the closed form of M has {terms} trigonometric terms (over the "
+                         f"budget of {CLOSED_FORM_TERMS}): evaluated in numbers only")
+        self.terms = terms
 
 
 def _number(value, robot, what: str) -> float:
@@ -114,6 +128,11 @@ class ChainSeries:
     christoffel: list[Mat]
     gravity: Vec
     potential: Fourier
+
+    @property
+    def terms(self) -> int:
+        """Number of Fourier terms in the upper triangle of M."""
+        return sum(len(self.M[i][j]) for i in range(self.n) for j in range(i, self.n))
 
     @property
     def n(self) -> int:
@@ -213,10 +232,19 @@ def chain_inertia(robot) -> tuple[Mat, list[Pose]]:
     return M, frames
 
 
-def chain_series(robot) -> ChainSeries:
-    """Return the dynamic model of a numeric chain as :class:`ChainSeries`."""
+def chain_series(robot, *, budget: int | None = None) -> ChainSeries:
+    """Return the dynamic model of a numeric chain as :class:`ChainSeries`.
+
+    Raises
+    ------
+    ClosedFormTooLarge
+        When M has more than ``budget`` terms (checked before the Christoffel symbols).
+    """
     n = robot.n
     M, frames = chain_inertia(robot)
+    terms = sum(len(M[i][j]) for i in range(n) for j in range(i, n))
+    if budget is not None and terms > budget:
+        raise ClosedFormTooLarge(terms)
     derivative: dict = {}
 
     def dM(i: int, j: int, k: int) -> Fourier:
@@ -281,11 +309,13 @@ def numeric_chain_dynamics(robot) -> EquationsOfMotion:
 
     Raises
     ------
+    ClosedFormTooLarge
+        When M has more than :data:`CLOSED_FORM_TERMS` terms.
     ModelError
         When the robot has no chain description or a parameter has no value.
     """
     n, q, dq = robot.n, robot.q, robot.dq
-    series = chain_series(robot)
+    series = chain_series(robot, budget=CLOSED_FORM_TERMS)
     M, christoffel_series = series.M, series.christoffel
     christoffel, c, S, rows = [], sp.zeros(n, 1), sp.zeros(n, n), []
     for k in range(n):
@@ -308,4 +338,5 @@ def numeric_chain_dynamics(robot) -> EquationsOfMotion:
                              skew=series.skew_check(), series=series)
 
 
-__all__ = ["ChainSeries", "chain_inertia", "chain_series", "numeric_chain_dynamics"]
+__all__ = ["CLOSED_FORM_TERMS", "ChainSeries", "ClosedFormTooLarge", "chain_inertia",
+           "chain_series", "numeric_chain_dynamics"]

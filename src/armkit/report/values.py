@@ -26,6 +26,7 @@ import sympy as sp
 
 from armkit.report.markup import inline_html
 from armkit.report.mathml import to_mathml
+from armkit.symbolic.budgets import operation_count
 from armkit.symbolic.latex import latex
 
 MAX_MATRIX = 8        # largest number of rows/columns shown as a matrix
@@ -128,8 +129,7 @@ def classify(value: Any) -> tuple[str, Any]:
                 return "number", int(value)
             if value.is_Float:
                 return "number", float(value)
-        operations = sum(sp.count_ops(e) for e in value) if isinstance(
-            value, sp.MatrixBase) else sp.count_ops(value)
+        operations = operation_count(value)
         if operations > MAX_OPERATIONS:
             return "text", (f"(symbolic value of {operations} operations, too large to print: "
                             "see its sympy form in results.json)")

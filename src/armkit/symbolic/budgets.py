@@ -24,7 +24,36 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
+
+import sympy as sp
+
+_OPERATIONS: dict = {}
+_OPERATIONS_MAX = 4096
+
+
+def operation_count(value: Any) -> int:
+    """Return :func:`sympy.count_ops` of an expression, or the sum over a matrix's entries.
+
+    Remembered per (immutable) value, so a large result measured against several budgets
+    (export, report, printing) is counted once.
+    """
+    try:
+        key = (type(value), value)
+        found = _OPERATIONS.get(key)
+    except TypeError:  # a mutable matrix: not hashable
+        key, found = None, None
+    if found is not None:
+        return found
+    if isinstance(value, sp.MatrixBase):
+        count = int(sum(sp.count_ops(e) for e in value))
+    else:
+        count = int(sp.count_ops(value))
+    if key is not None:
+        if len(_OPERATIONS) >= _OPERATIONS_MAX:
+            _OPERATIONS.clear()
+        _OPERATIONS[key] = count
+    return count
 
 TidyStrategy = Literal["trigsimp", "joint-sums", "product-to-sum", "factor", "expand"]
 """The simplification algorithms of :func:`armkit.symbolic.tidy.tidy`.

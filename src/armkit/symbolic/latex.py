@@ -78,7 +78,23 @@ def latex(expr: sp.Basic | sp.MatrixBase, **settings) -> str:
     '\\pi q_{1}'
     """
     settings.setdefault("mat_delim", "(")
-    return TextbookLatexPrinter(settings).doprint(expr)
+    try:
+        key = (expr, tuple(sorted(settings.items())))
+        found = _PRINTED.get(key)
+    except TypeError:  # a mutable matrix or unhashable settings: print it
+        return TextbookLatexPrinter(settings).doprint(expr)
+    if found is None:
+        found = TextbookLatexPrinter(settings).doprint(expr)
+        if len(_PRINTED) >= _PRINTED_MAX:
+            _PRINTED.clear()
+        _PRINTED[key] = found
+    return found
+
+
+_PRINTED: dict = {}
+_PRINTED_MAX = 2048
+"""LaTeX already printed, per (immutable) value and settings: a result is printed for
+results.json, the HTML and the Markdown report, once."""
 
 
 def matrix_latex(matrix: sp.MatrixBase, entry: Callable[[sp.Basic], str] | None = None) -> str:

@@ -15,6 +15,7 @@ import numpy as np
 from armkit.errors import ModelError, SpecError
 from armkit.kinds import SolveContext
 from armkit.kinds.dynamics.inputs import DynamicsInputs
+from armkit.kinds.dynamics.numeric import solve_numeric
 from armkit.kinds.dynamics.references import compare_references, reference_findings
 from armkit.kinds.dynamics.steps import dynamics_steps
 from armkit.model import Robot
@@ -24,6 +25,7 @@ from armkit.model.coefficients import (
     dynamic_coefficients,
 )
 from armkit.model.equations import EquationsOfMotion, SkewCheck
+from armkit.model.series import ClosedFormTooLarge
 from armkit.numeric.cache import cached_dynamics
 from armkit.numeric.evaluate import numeric_function
 from armkit.results import ProblemResult, Reference
@@ -61,7 +63,10 @@ class Evaluation:
 def solve(inputs: DynamicsInputs, context: SolveContext) -> ProblemResult:
     """Derive the model and evaluate it where ``[evaluate]`` asks."""
     spec, robot = inputs.spec, inputs.robot
-    eom = cached_dynamics(robot)
+    try:
+        eom = cached_dynamics(robot)
+    except ClosedFormTooLarge as exc:
+        return solve_numeric(inputs, context, str(exc))
     check = eom.skew_check
     grouping = group_coefficients(eom)
     evaluation = evaluate(inputs, eom)

@@ -1,0 +1,233 @@
+r"""Recursive Newton–Euler dynamics of numeric chains: one routine for every model.
+
+The chain description of a robot (``Robot.chain``, :mod:`armkit.model.chain`) becomes
+plain arrays (:class:`ChainArrays`), and one generic NumPy routine, vectorized over the
+batch, runs the recursive Newton–Euler
+algorithm (Siciliano et al., Sec. 7.5; Featherstone's RNEA) over a batch of states:
+
+* forward: each body's angular velocity and acceleration and its origin's linear
+  acceleration, propagated parent -> joint frame (:math:`O_i`) -> moved frame (rotation
+  about / shift along the axis) -> body frame (:math:`B_i`), gravity as a base
+  acceleration :math:`-g`;
+* backward: :math:`f_i = m_i a_{ci} + \sum f_{child}`,
+  :math:`n_i = I_i\dot\omega_i + \omega_i\times I_i\omega_i + c_i\times m_i a_{ci} + \dots`,
+  the joint torque :math:`u_i = a_i^T n_i` (revolute) or :math:`a_i^T f_i` (prismatic)
+  about / along the axis.
+
+So nothing is generated or compiled per model: ``u(q, dq, ddq)``, ``g(q)`` (zero
+velocity and acceleration), ``c(q, dq)`` (zero acceleration, no gravity) and ``M(q)``
+(column ``j``: unit acceleration of joint ``j``, no velocity, no gravity) are evaluated in
+full double precision from the same numbers as the symbolic model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from armkit.errors import ModelError
+
+
+@dataclass(frozen=True, eq=False)
+class ChainArrays:
+    """A numeric chain as arrays (all float64; ``n`` joints).
+
+    Attributes
+    ----------
+    prismatic : ndarray of bool, shape (n,)
+    origin_R, after_R : ndarray, shape (n, 3, 3)
+        Rotations of :math:`O_i` and :math:`B_i`.
+    origin_p, after_p : ndarray, shape (n, 3)
+        Translations of :math:`O_i` and :math:`B_i`.
+    axis : ndarray, shape (n, 3)
+        Unit joint axes in the joint frames.
+    mass : ndarray, shape (n,)
+    com : ndarray, shape (n, 3)
+        Body COMs in the body frames.
+    inertia : ndarray, shape (n, 3, 3)
+        Inertia tensors at the COMs, body axes.
+    gravity : ndarray, shape (3,)
+    """
+
+    prismatic: np.ndarray
+    origin_R: np.ndarray
+    origin_p: np.ndarray
+    axis: np.ndarray
+    after_R: np.ndarray
+    after_p: np.ndarray
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+    gravity: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.mass)
+
+    @staticmethod
+    def of(robot) -> "ChainArrays":
+        """Return the arrays of a robot with a chain description and numeric parameters.
+
+        Raises
+        ------
+        ModelError
+            Without a chain description, or when a parameter has no value.
+        """
+        if not robot.chain or len(robot.chain_bodies) != robot.n:
+            raise ModelError("the recursive route needs a chain description (DH or URDF)")
+
+        def numbers(value) -> np.ndarray:
+            matrix = sp.Matrix(robot.numeric(sp.Matrix(value) if isinstance(
+                value, sp.MatrixBase) else sp.Matrix([value])))
+            try:
+                return np.array(matrix.tolist(), dtype=float)
+            except TypeError:
+                raise ModelError(f"the chain needs numeric values for "
+                                 f"{', '.join(sorted(map(str, matrix.free_symbols)))}") from None
+
+        origins = [numbers(j.origin) for j in robot.chain]
+        afters = [numbers(j.after) for j in robot.chain]
+        axes = [numbers(j.axis).ravel() for j in robot.chain]
+        bodies = robot.chain_bodies
+        return ChainArrays(
+            prismatic=np.array([j.joint == "P" for j in robot.chain]),
+            origin_R=np.array([o[:3, :3] for o in origins]),
+            origin_p=np.array([o[:3, 3] for o in origins]),
+            axis=np.array([a / np.linalg.norm(a) for a in axes]),
+            after_R=np.array([b[:3, :3] for b in afters]),
+            after_p=np.array([b[:3, 3] for b in afters]),
+            mass=np.array([numbers(b.mass)[0, 0] for b in bodies]),
+            com=np.array([numbers(b.com).ravel() for b in bodies]),
+            inertia=np.array([numbers(b.inertia) for b in bodies]),
+            gravity=numbers(robot.gravity).ravel())
+
+
+def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rodrigues' rotations about a unit axis, batched: shape ``angle.shape + (3, 3)``."""
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    c, s = np.cos(angle)[..., None, None], np.sin(angle)[..., None, None]
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def _apply(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R v`` for batched or fixed rotations and batched vectors."""
+    return np.einsum("...ij,...j->...i", R, v)
+
+
+def _applyT(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R^T v``."""
+    return np.einsum("...ji,...j->...i", R, v)
+
+
+def _forward(arrays: ChainArrays, q, dq, ddq, base):
+    """Forward pass: per body the force and moment about its origin, and its placement."""
+    A = arrays
+    batch = q.shape[0]
+    w, dw = np.zeros((batch, 3)), np.zeros((batch, 3))
+    acc = np.broadcast_to(-base, (batch, 3)).copy()
+    forces, moments, placements = [], [], []
+    for i in range(A.n):
+        u, oR, op, aR, ap = A.axis[i], A.origin_R[i], A.origin_p[i], A.after_R[i], A.after_p[i]
+        wJ, dwJ = _applyT(oR, w), _applyT(oR, dw)
+        aJ = _applyT(oR, acc + np.cross(dw, op) + np.cross(w, np.cross(w, op)))
+        if A.prismatic[i]:
+            d = q[:, i, None] * u
+            wM, dwM = wJ, dwJ
+            aM = (aJ + np.cross(dwJ, d) + np.cross(wJ, np.cross(wJ, d))
+                  + 2.0 * dq[:, i, None] * np.cross(wJ, u) + ddq[:, i, None] * u)
+            Rm, pm = np.broadcast_to(np.eye(3), (batch, 3, 3)), d
+        else:
+            Rm = _rotation(u, q[:, i])
+            wM = _applyT(Rm, wJ) + dq[:, i, None] * u
+            dwM = _applyT(Rm, dwJ) + dq[:, i, None] * np.cross(_applyT(Rm, wJ), u) \
+                + ddq[:, i, None] * u
+            aM, pm = _applyT(Rm, aJ), np.zeros((batch, 3))
+        w, dw = _applyT(aR, wM), _applyT(aR, dwM)
+        acc = _applyT(aR, aM + np.cross(dwM, ap) + np.cross(wM, np.cross(wM, ap)))
+        c, inertia = A.com[i], A.inertia[i]
+        F = A.mass[i] * (acc + np.cross(dw, c) + np.cross(w, np.cross(w, c)))
+        N = _apply(inertia, dw) + np.cross(w, _apply(inertia, w)) + np.cross(c, F)
+        forces.append(F)
+        moments.append(N)
+        placements.append((oR @ Rm @ aR, op + _apply(oR, pm + _apply(Rm, ap))))
+    return forces, moments, placements
+
+
+def _rnea(arrays: ChainArrays, q, dq, ddq, base) -> np.ndarray:
+    """Joint forces (batch, n) for states (batch, n) and base acceleration ``base`` (3,)."""
+    A = arrays
+    forces, moments, placements = _forward(A, q, dq, ddq, base)
+    out = np.empty_like(q)
+    f, m = np.zeros_like(forces[0]), np.zeros_like(forces[0])
+    for i in range(A.n - 1, -1, -1):
+        f, m = forces[i] + f, moments[i] + m
+        fM = _apply(A.after_R[i], f)
+        mM = _apply(A.after_R[i], m) + np.cross(A.after_p[i], fM)
+        out[:, i] = (fM if A.prismatic[i] else mM) @ A.axis[i]
+        R, p = placements[i]
+        f = _apply(R, f)
+        m = _apply(R, m) + np.cross(p, f)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class RecursiveDynamics:
+    """Batched M(q), c(q, dq), g(q) and u(q, dq, ddq) of a numeric chain by RNEA.
+
+    Every function takes arrays with last axis n (leading batch axes) and returns
+    ``batch + (n,)`` or ``batch + (n, n)``.
+    """
+
+    arrays: ChainArrays
+
+    @staticmethod
+    def of(robot) -> "RecursiveDynamics":
+        """Return the recursive dynamics of ``robot`` (see :meth:`ChainArrays.of`)."""
+        return RecursiveDynamics(ChainArrays.of(robot))
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.arrays.n
+
+    def _run(self, q, dq, ddq, gravity: bool) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        shape = np.broadcast_shapes(q.shape, np.shape(dq), np.shape(ddq))
+        Q, V, A = (np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, self.n)
+                   for x in (q, dq, ddq))
+        base = self.arrays.gravity if gravity else np.zeros(3)
+        return _rnea(self.arrays, Q, V, A, base).reshape(shape)
+
+    def u(self, q, dq, ddq) -> np.ndarray:
+        """Inverse dynamics ``M ddq + c + g``."""
+        return self._run(q, dq, ddq, True)
+
+    def g(self, q) -> np.ndarray:
+        """Gravity terms."""
+        zero = np.zeros_like(np.asarray(q, dtype=float))
+        return self._run(q, zero, zero, True)
+
+    def c(self, q, dq) -> np.ndarray:
+        """Coriolis and centrifugal terms."""
+        return self._run(q, dq, np.zeros_like(np.asarray(q, dtype=float)), False)
+
+    def M(self, q) -> np.ndarray:
+        """Inertia matrix (column j: the forces of a unit acceleration of joint j).
+
+        The forward pass runs once per column on the batch stacked ``n`` times.
+        """
+        q = np.asarray(q, dtype=float)
+        n = self.n
+        flat = q.reshape(-1, n)
+        count = flat.shape[0]
+        stacked = np.tile(flat, (n, 1))
+        unit = np.repeat(np.eye(n), count, axis=0)
+        columns = _rnea(self.arrays, stacked, np.zeros_like(stacked), unit, np.zeros(3))
+        M = columns.reshape(n, count, n).transpose(1, 2, 0)
+        return M.reshape(q.shape + (n,))
+
+
+__all__ = ["ChainArrays", "RecursiveDynamics"]
