@@ -35,7 +35,7 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _robots_dir() -> Path:
-    """The robots folder of the example-robot-data package (a data-only wheel)."""
+    """Return the robots folder of the example-robot-data package (a data-only wheel)."""
     from importlib import metadata
 
     try:

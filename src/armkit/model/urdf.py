@@ -78,6 +78,15 @@ def _load(path: Path):
                          "(pip install yourdfpy)") from None
     if not path.is_file():
         raise ModelError(f"URDF file not found: {path}")
+    from lxml import etree
+
+    try:  # strict XML first: yourdfpy would otherwise recover from a broken file silently
+        etree.parse(str(path), etree.XMLParser(resolve_entities=False, no_network=True))
+    except etree.XMLSyntaxError as exc:
+        raise ModelError(f"cannot read URDF file {path.name}: invalid XML at line "
+                         f"{exc.lineno}: {exc.msg}") from None
+    except OSError as exc:
+        raise ModelError(f"cannot read URDF file {path.name}: {exc}") from None
     try:
         return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
                                   build_collision_scene_graph=False,
