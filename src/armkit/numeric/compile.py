@@ -49,11 +49,15 @@ entries after substitution and renaming (so equal matrices compile once per proc
 
 
 def substitute(matrix: sp.MatrixBase | sp.Expr, params: Mapping[sp.Symbol, float] | None):
-    """Substitute numeric parameter values (exact for values that are exact decimals)."""
+    """Substitute numeric parameter values: integers exactly, other values as their float64.
+
+    A float is substituted at 17 significant digits, so the generated code holds the
+    double exactly (SymPy's default Float prints 15 digits, which would round it).
+    """
     if not params:
         return matrix
-    return matrix.subs({k: sp.nsimplify(v, rational=True) if float(v).is_integer() else v
-                        for k, v in params.items()})
+    return matrix.subs({k: sp.nsimplify(v, rational=True) if float(v).is_integer() else
+                        sp.Float(float(v), 17) for k, v in params.items()})
 
 
 def _pool():
