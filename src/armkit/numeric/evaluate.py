@@ -11,7 +11,6 @@ numba kernels for hot loops.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from types import MappingProxyType
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
@@ -132,6 +131,51 @@ class CompiledDynamics:
 _COMPILED: dict = {}
 
 
+def _dynamics_sources(eom: EquationsOfMotion) -> dict[str, Callable[[], tuple]]:
+    """How to form each compiled function's matrix and its input groups (formed on demand)."""
+    robot = eom.robot
+    q, dq, ddq = robot.q, robot.dq, robot.ddq
+
+    def coriolis() -> sp.Matrix:
+        # c = (dq^T C_k dq)_k and u = M ddq + c + g: CSE shares more in these forms than in
+        # the collected ones (Puma 560: 1,585 instead of 2,188 operations for u)
+        v = sp.Matrix(dq)
+        return sp.Matrix([(v.T * sp.Matrix(C) * v)[0, 0] for C in eom.christoffel])
+
+    return {"M": lambda: (eom.M, [q]), "c": lambda: (coriolis(), [q, dq]),
+            "g": lambda: (eom.g, [q]), "S": lambda: (eom.S, [q, dq]),
+            "u": lambda: (sp.Matrix(eom.M) * sp.Matrix(ddq) + coriolis() + sp.Matrix(eom.g),
+                          [q, dq, ddq]),
+            "J": lambda: (geometric_jacobian(robot), [q]),
+            "Jdot": lambda: (time_derivative(geometric_jacobian(robot), robot), [q, dq])}
+
+
+class _LazyFunctions(Mapping[str, CompiledFunction]):
+    """The compiled functions of a model, each generated and compiled on first use.
+
+    So the first ``M``, ``c``, ``g``, ``u`` of a model never wait for ``S``, ``J`` and
+    ``J̇``; a function once built is kept.
+    """
+
+    def __init__(self, sources: dict[str, Callable[[], tuple]], params: Mapping,
+                 backend: Backend):
+        self._sources, self._params, self._backend = sources, dict(params), backend
+        self._built: dict[str, CompiledFunction] = {}
+
+    def __getitem__(self, name: str) -> CompiledFunction:
+        if name not in self._built:
+            matrix, inputs = self._sources[name]()
+            self._built[name] = compile_matrix(matrix, inputs, params=self._params,
+                                               backend=self._backend, what=name)
+        return self._built[name]
+
+    def __iter__(self):
+        return iter(self._sources)
+
+    def __len__(self) -> int:
+        return len(self._sources)
+
+
 def compile_dynamics(model, params: Mapping[sp.Symbol, float] | None = None, *,
                      backend: Backend = "auto") -> CompiledDynamics:
     """Compile the dynamics of a robot (or of its equations of motion) once per model.
@@ -148,7 +192,8 @@ def compile_dynamics(model, params: Mapping[sp.Symbol, float] | None = None, *,
     Returns
     -------
     CompiledDynamics
-        Cached in memory per (model content, params, backend).
+        Cached in memory per (model content, params, backend); each function is generated
+        and compiled on its first use.
 
     Examples
     --------
@@ -165,20 +210,8 @@ def compile_dynamics(model, params: Mapping[sp.Symbol, float] | None = None, *,
         params.items(), key=lambda kv: str(kv[0])))), backend)
     if key not in _COMPILED:
         eom = eom if eom is not None else cached_dynamics(robot)
-        q, dq, ddq = robot.q, robot.dq, robot.ddq
-        J = geometric_jacobian(robot)
-        # c = (dq^T C_k dq)_k and u = M ddq + c + g: CSE shares more in these forms than in
-        # the collected ones (Puma 560: 1,585 instead of 2,188 operations for u)
-        v = sp.Matrix(dq)
-        coriolis = sp.Matrix([(v.T * sp.Matrix(C) * v)[0, 0] for C in eom.christoffel])
-        torque = sp.Matrix(eom.M) * sp.Matrix(ddq) + coriolis + sp.Matrix(eom.g)
-        sources = {"M": (eom.M, [q]), "c": (coriolis, [q, dq]), "g": (eom.g, [q]),
-                   "S": (eom.S, [q, dq]), "u": (torque, [q, dq, ddq]), "J": (J, [q]),
-                   "Jdot": (time_derivative(J, robot), [q, dq])}
-        functions = {name: compile_matrix(matrix, inputs, params=params, backend=backend,
-                                          what=f"{name}") for name, (matrix, inputs) in
-                     sources.items()}
-        _COMPILED[key] = CompiledDynamics(robot.n, MappingProxyType(functions))
+        _COMPILED[key] = CompiledDynamics(robot.n, _LazyFunctions(
+            _dynamics_sources(eom), params, backend))
     return _COMPILED[key]
 
 
