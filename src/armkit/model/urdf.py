@@ -28,7 +28,8 @@ import numpy as np
 import sympy as sp
 
 from armkit.errors import ModelError
-from armkit.model.chain import ChainBody, ChainJoint, spatial_chain
+from armkit.model.chain import ChainBody, ChainJoint
+from armkit.model.spatial import spatial_chain
 from armkit.symbolic.types import IM
 
 JOINT_TYPES = {"revolute": "R", "continuous": "R", "prismatic": "P"}

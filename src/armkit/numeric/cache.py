@@ -26,7 +26,8 @@ derivation modules, :data:`DERIVATION_MODULES`, so an edited derivation never re
 stale entry)."""
 
 DERIVATION_MODULES = ("dynamics.py", "compact.py", "phasor.py", "simplify.py", "robot.py",
-                      "kinematics.py", "chain.py", "series.py", "equations.py")
+                      "kinematics.py", "chain.py", "series.py", "equations.py",
+                      "spatial.py")
 
 SLOW_DERIVATION_S = 0.5
 """Derivations at least this slow [s] are stored on disk by :func:`cached_dynamics`."""
