@@ -100,16 +100,4 @@ def joint_motion(joint: ChainJoint, q: sp.Expr) -> sp.Matrix:
     return top.col_join(sp.Matrix([[0, 0, 0, 1]]))
 
 
-def rpy_rotation(roll: float, pitch: float, yaw: float) -> sp.Matrix:
-    """URDF's fixed-axis roll-pitch-yaw: ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
-    import math
-
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp_, = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return sp.Matrix([[cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
-                      [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr],
-                      [-sp_, cp * sr, cp * cr]])
-
-
-__all__ = ["ChainBody", "ChainJoint", "axis_rotation", "joint_motion", "rpy_rotation", "skew"]
+__all__ = ["ChainBody", "ChainJoint", "axis_rotation", "joint_motion", "skew"]
