@@ -168,8 +168,29 @@ def to_json_value(value: Any) -> Any:
 
 
 
+_EXPORTED: dict = {}
+_EXPORTED_MAX = 1024
+
+
 def symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
-    """``{"sympy": one-line str() form, "latex": textbook LaTeX}`` of a symbolic value."""
+    """``{"sympy": one-line str() form, "latex": textbook LaTeX}`` of a symbolic value.
+
+    Remembered per (immutable) value: a result is exported once even when checked for
+    export before it is written.
+    """
+    try:
+        found = _EXPORTED.get((type(value), value))
+    except TypeError:  # a mutable matrix
+        return _symbolic_json(value)
+    if found is None:
+        found = _symbolic_json(value)
+        if len(_EXPORTED) >= _EXPORTED_MAX:
+            _EXPORTED.clear()
+        _EXPORTED[(type(value), value)] = found
+    return dict(found)
+
+
+def _symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
     from armkit.symbolic.latex import latex
 
     if isinstance(value, sp.MatrixBase):
