@@ -14,7 +14,7 @@ import pytest
 
 from armkit.errors import ModelError
 from armkit.model.dynamics import derive_dynamics
-from armkit.model.urdf import fold_inertials, load_urdf, read_urdf
+from armkit.model.urdf import fold_inertials, load_urdf, read_urdf, urdf_notes
 from armkit.numeric.recursive import RecursiveDynamics
 
 
@@ -94,6 +94,9 @@ def test_off_chain_joints_are_locked_and_the_tip_defaults(tmp_path):
     chain = read_urdf(path, tip="tool")
     assert chain.joint_names == ("j1", "j2") and chain.locked == ("grip",)
     assert chain.folded[1] == ("b", "finger", "tool")
+    notes = urdf_notes(chain)
+    assert "Joints off the chain locked at zero: grip." in notes
+    assert "Rigidly attached links folded into their bodies: finger, tool into b." in notes
     np.testing.assert_allclose(chain.tool[:3, 3], [0.1, 0, 0])
 
 

@@ -90,6 +90,9 @@ class Robot:
         Inertial data of each body in its own frame (spatial chains).
     tool : ImmutableMatrix, shape (4, 4)
         Tip frame in the last body frame (spatial chains).
+    notes : tuple of str
+        What the builder decided that a reader should know (a URDF's folded links and
+        locked joints), stated as findings by the kinds.
     """
 
     name: str
@@ -109,6 +112,7 @@ class Robot:
     chain: tuple[ChainJoint, ...] = ()
     chain_bodies: tuple[ChainBody, ...] = ()
     tool: IM = field(default_factory=lambda: IM(sp.eye(4)))
+    notes: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:

@@ -20,7 +20,7 @@ inertia tensor of ``<inertial>`` is at the COM, in the axes of the inertial orig
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Iterable, Literal, Sequence, cast
 
@@ -304,8 +304,22 @@ def urdf_robot(chain: UrdfChain, *, gravity: Sequence = (0, 0, -9.81), name: str
                                                           strict=True)]
     bodies = [ChainBody(number(mass), IM(_matrix(com).T), _matrix(inertia), name=links[0])
               for (mass, com, inertia), links in zip(chain.bodies, chain.folded, strict=True)]
-    return spatial_chain(joints, bodies, tool=_matrix(chain.tool), gravity=gravity,
-                         name=name or chain.name, form="urdf")
+    robot = spatial_chain(joints, bodies, tool=_matrix(chain.tool), gravity=gravity,
+                          name=name or chain.name, form="urdf")
+    return replace(robot, notes=urdf_notes(chain))
+
+
+def urdf_notes(chain: UrdfChain) -> tuple[str, ...]:
+    """Say which chain was read, which links were folded and which joints locked."""
+    notes = [f"URDF chain {chain.base} → {chain.tip}: joints "
+             f"{', '.join(chain.joint_names)} (q1..q{len(chain.joint_names)})."]
+    folded = [f"{', '.join(links[1:])} into {links[0]}" for links in chain.folded
+              if len(links) > 1]
+    if folded:
+        notes.append(f"Rigidly attached links folded into their bodies: {'; '.join(folded)}.")
+    if chain.locked:
+        notes.append(f"Joints off the chain locked at zero: {', '.join(chain.locked)}.")
+    return tuple(notes)
 
 
 def load_urdf(path: str | Path, *, base: str | None = None, tip: str | None = None,
@@ -314,4 +328,4 @@ def load_urdf(path: str | Path, *, base: str | None = None, tip: str | None = No
     return urdf_robot(read_urdf(path, base, tip), gravity=gravity, name=name)
 
 
-__all__ = ["UrdfChain", "fold_inertials", "load_urdf", "read_urdf", "urdf_robot"]
+__all__ = ["UrdfChain", "fold_inertials", "load_urdf", "read_urdf", "urdf_notes", "urdf_robot"]

@@ -40,7 +40,7 @@ def solve_numeric(inputs: DynamicsInputs, context: SolveContext, reason: str) ->
     references = compare_references(numeric, results)
     eig = np.linalg.eigvalsh(M)
     where = "" if state else " (no [evaluate] given: the zero state)"
-    findings = [f"Closed form not derived: {reason}.",
+    findings = [*robot.notes, f"Closed form not derived: {reason}.",
                 f"At q = {np.round(q, 4).tolist()}{where}: eigenvalues of M are "
                 f"{np.round(eig, 5).tolist()} (positive definite: {bool(eig.min() > 0)}).",
                 *reference_findings(references)]

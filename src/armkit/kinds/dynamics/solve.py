@@ -72,7 +72,7 @@ def solve(inputs: DynamicsInputs, context: SolveContext) -> ProblemResult:
     evaluation = evaluate(inputs, eom)
     results = record(robot, eom, check, grouping, evaluation)
     references = compare_references(inputs.references, results)
-    findings = (*model_findings(check, grouping), *evaluation_findings(evaluation),
+    findings = (*robot.notes, *model_findings(check, grouping), *evaluation_findings(evaluation),
                 *reference_findings(references))
     return ProblemResult(id=context.problem_id, kind=NAME, title=spec.title, spec=spec.source,
                          results=results, findings=list(findings),
