@@ -133,6 +133,7 @@ def test_jacobians_agree_with_pinocchio(loaded):
     robot = loaded.robot
     Q, V, _ = _states(robot.n)
     theirs = _pinocchio(loaded, Q, V, V)
+    _close(RecursiveDynamics.of(robot).jacobian(Q), theirs["J"], "J (numeric)")
     J = geometric_jacobian(robot)
     _close(numeric_function(J, [robot.q])(Q), theirs["J"], "J")
     if loaded.name == "panda":  # J-dot of the 7-DOF arm: compiling it costs ~10 s

@@ -80,3 +80,14 @@ def test_solving_a_urdf_file_runs_the_dynamics_kind(tmp_path):
     # planar 2R about z: M11 at q2 = 0 from the parallel-axis theorem
     m11 = 0.05 + 2 * 0.25**2 + 0.03 + 1 * 0.7**2
     assert M[0, 0] == pytest.approx(m11, rel=1e-14)
+    assert "J_value" not in result.results  # no [evaluate]: no numbers
+
+
+def test_the_evaluation_gives_the_tip_jacobian(tmp_path):
+    result = solve_spec(load_spec(write(tmp_path, robot='tip = "tool"\n')))
+    J = np.asarray(result.results["J_value"])
+    q1, q12 = 0.3, 0.8  # planar 2R, l1 = 0.5, l2 = 0.4 to the tool: dx/dq1, dy/dq1
+    np.testing.assert_allclose(J[:2, 0], [-0.5 * np.sin(q1) - 0.4 * np.sin(q12),
+                                          0.5 * np.cos(q1) + 0.4 * np.cos(q12)], atol=1e-14)
+    np.testing.assert_allclose(J[5], [1, 1])
+    np.testing.assert_allclose(J[2:5], 0, atol=1e-15)

@@ -49,6 +49,8 @@ class ChainArrays:
     inertia : ndarray, shape (n, 3, 3)
         Inertia tensors at the COMs, body axes.
     gravity : ndarray, shape (3,)
+    tool : ndarray, shape (4, 4)
+        The tip frame in the last body frame.
     """
 
     prismatic: np.ndarray
@@ -61,6 +63,7 @@ class ChainArrays:
     com: np.ndarray
     inertia: np.ndarray
     gravity: np.ndarray
+    tool: np.ndarray
 
     @property
     def n(self) -> int:
@@ -102,7 +105,7 @@ class ChainArrays:
             mass=np.array([numbers(b.mass)[0, 0] for b in bodies]),
             com=np.array([numbers(b.com).ravel() for b in bodies]),
             inertia=np.array([numbers(b.inertia) for b in bodies]),
-            gravity=numbers(robot.gravity).ravel())
+            gravity=numbers(robot.gravity).ravel(), tool=numbers(robot.tool))
 
 
 def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -228,6 +231,39 @@ class RecursiveDynamics:
         columns = _rnea(self.arrays, stacked, np.zeros_like(stacked), unit, np.zeros(3))
         M = columns.reshape(n, count, n).transpose(1, 2, 0)
         return M.reshape(q.shape + (n,))
+
+    def jacobian(self, q) -> np.ndarray:
+        r"""Geometric Jacobian of the tip, linear over angular velocity, base frame.
+
+        Column k: :math:`(z_k \times (p - o_k), z_k)` (revolute) or :math:`(z_k, 0)`
+        (prismatic), from the numeric forward kinematics; shape ``batch + (6, n)``.
+        """
+        q = np.asarray(q, dtype=float)
+        A, n = self.arrays, self.n
+        flat = q.reshape(-1, n)
+        R = np.broadcast_to(np.eye(3), (flat.shape[0], 3, 3))
+        p = np.zeros((flat.shape[0], 3))
+        axes, points = [], []
+        for i in range(n):
+            p = p + _apply(R, A.origin_p[i])
+            R = R @ A.origin_R[i]
+            axes.append(_apply(R, A.axis[i]))
+            points.append(p)
+            if A.prismatic[i]:
+                p = p + flat[:, i, None] * axes[-1]
+            else:
+                R = R @ _rotation(A.axis[i], flat[:, i])
+            p = p + _apply(R, A.after_p[i])
+            R = R @ A.after_R[i]
+        tip = p + _apply(R, A.tool[:3, 3])
+        J = np.zeros((flat.shape[0], 6, n))
+        for k in range(n):
+            if A.prismatic[k]:
+                J[:, :3, k] = axes[k]
+            else:
+                J[:, :3, k] = np.cross(axes[k], tip - points[k])
+                J[:, 3:, k] = axes[k]
+        return J.reshape(q.shape[:-1] + (6, n))
 
 
 __all__ = ["ChainArrays", "RecursiveDynamics"]

@@ -6,7 +6,7 @@ Christoffel symbols from it takes minutes. Such models are evaluated by the recu
 Newton–Euler algorithm (:mod:`armkit.numeric.recursive`) at the ``[evaluate]`` state
 (``q = dq = ddq = 0`` when none is given), in full double precision; the results keep the
 names of the numeric results of the kind (``M_value``, ``c_value``, ``g_value``,
-``u_value``).
+``u_value``, and ``J_value``, the tip's geometric Jacobian).
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ def solve_numeric(inputs: DynamicsInputs, context: SolveContext, reason: str) ->
     M = 0.5 * (M + M.T)
     c, g, u = recursive.c(q, dq), recursive.g(q), recursive.u(q, dq, ddq)
     results: dict[str, Any] = dict(M_value=M, c_value=c, g_value=g, u_value=u,
+                                   J_value=recursive.jacobian(q),
                                    evaluated_at={"q": q, "dq": dq, "ddq": ddq})
     numeric = [answer for answer in inputs.references if answer.kind == "numeric"]
     references = compare_references(numeric, results)

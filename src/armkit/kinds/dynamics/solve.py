@@ -28,6 +28,7 @@ from armkit.model.equations import EquationsOfMotion, SkewCheck
 from armkit.model.series import ClosedFormTooLarge
 from armkit.numeric.cache import cached_dynamics
 from armkit.numeric.evaluate import numeric_function
+from armkit.numeric.recursive import RecursiveDynamics
 from armkit.results import ProblemResult, Reference
 
 NAME = "dynamics"
@@ -51,6 +52,9 @@ class Evaluation:
     M : ndarray, shape (n, n)
     c, g, u : ndarray, shape (n,)
         ``u = M ddq + c + g`` (``dq`` and ``ddq`` are zero unless given).
+    J : ndarray, shape (6, n), optional
+        The tip's geometric Jacobian (linear over angular velocity, base frame) of a
+        numeric spatial chain.
     """
 
     q: np.ndarray
@@ -58,6 +62,7 @@ class Evaluation:
     c: np.ndarray
     g: np.ndarray
     u: np.ndarray
+    J: np.ndarray | None = None
 
 
 def solve(inputs: DynamicsInputs, context: SolveContext) -> ProblemResult:
@@ -106,7 +111,8 @@ def evaluate(inputs: DynamicsInputs, eom: EquationsOfMotion) -> Evaluation | Non
     dq = state.get("dq", np.zeros(robot.n))
     ddq = state.get("ddq", np.zeros(robot.n))
     if eom.series is not None:  # numeric chains: the Fourier sums, exactly, no compiling
-        return Evaluation(q, *eom.series.evaluate(q, dq, ddq))
+        M, c, g, u = eom.series.evaluate(q, dq, ddq)
+        return Evaluation(q, M, c, g, u, RecursiveDynamics.of(robot).jacobian(q))
     try:
         M = numeric_function(eom.M, [robot.q], params=robot.params, what="M(q)")(q)
         c = numeric_function(eom.c, [robot.q, robot.dq], params=robot.params,
@@ -135,6 +141,8 @@ def record(robot: Robot, eom: EquationsOfMotion, check: SkewCheck, grouping: Gro
     if evaluation is not None:
         results.update(M_value=evaluation.M, c_value=evaluation.c, g_value=evaluation.g,
                        u_value=evaluation.u)
+        if evaluation.J is not None:
+            results["J_value"] = evaluation.J
     return results
 
 
