@@ -15,7 +15,7 @@ import numpy as np
 import sympy as sp
 
 from armkit.display import RichDisplay
-from armkit.symbolic.budgets import LATEX_EXPORT
+from armkit.symbolic.budgets import LATEX_EXPORT, operation_count
 
 
 @dataclass(frozen=True)
@@ -276,16 +276,37 @@ def to_json_value(value: Any) -> Any:
 
 
 
+_EXPORTED: dict = {}
+_EXPORTED_MAX = 1024
+
+
 def symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
-    """``{"sympy": one-line str() form, "latex": textbook LaTeX}`` of a symbolic value."""
+    """``{"sympy": one-line str() form, "latex": textbook LaTeX}`` of a symbolic value.
+
+    Remembered per (immutable) value: a result is exported once even when checked for
+    export before it is written.
+    """
+    try:
+        found = _EXPORTED.get((type(value), value))
+    except TypeError:  # a mutable matrix
+        return _symbolic_json(value)
+    if found is None:
+        found = _symbolic_json(value)
+        if len(_EXPORTED) >= _EXPORTED_MAX:
+            _EXPORTED.clear()
+        _EXPORTED[(type(value), value)] = found
+    return dict(found)
+
+
+def _symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
     from armkit.symbolic.latex import latex
 
     if isinstance(value, sp.MatrixBase):
         text = "Matrix(" + sp.sstr(value.tolist()) + ")"
-        ops = sum(sp.count_ops(e) for e in value)
+        ops = operation_count(value)
     else:
         text = sp.sstr(value)
-        ops = sp.count_ops(value)
+        ops = operation_count(value)
     if not LATEX_EXPORT.allows(ops):
         tex = rf"\text{{(expression of {ops} operations: see the sympy form)}}"
     else:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import Any
 
 import sympy as sp
 
@@ -61,6 +62,14 @@ class EquationsOfMotion(RichDisplay):
     rotor_inertia : ImmutableMatrix, shape (n, n), optional
         Reflected rotor inertia :math:`B_m = \mathrm{diag}(k_{r,i}^2 I_{m,i})`, already
         included in ``M`` (``None``: no rotors). See :mod:`armkit.model.drive`.
+        ``M ddq + c + g`` in a compact collected form when the route provides one
+        (read it through :attr:`u`).
+    skew : SkewCheck, optional
+        The skew-symmetry check when the route made it (read it through
+        :attr:`skew_check`).
+    series : ChainSeries, optional
+        The model as Fourier sums (numeric chains, :mod:`armkit.model.series`): exact
+        numeric evaluation without compiling the printed expressions.
     """
 
     robot: Robot
@@ -74,6 +83,8 @@ class EquationsOfMotion(RichDisplay):
     torque: IM | None = None
     friction: IM | None = None
     rotor_inertia: IM | None = None
+    skew: SkewCheck | None = None
+    series: Any = None
 
     @property
     def n(self) -> int:
@@ -104,6 +115,8 @@ class EquationsOfMotion(RichDisplay):
         Symbolic (``N + Nᵀ`` expands to zero) when small enough, else numerically at
         20 seeded random states with random parameter values.
         """
+        if self.skew is not None:
+            return self.skew
         N = sp.Matrix(self.M_dot) - 2 * sp.Matrix(self.S)
         sym = N + N.T
         if SYMBOLIC_SKEW_CHECK.allows(sum(sp.count_ops(e) for e in sym)):

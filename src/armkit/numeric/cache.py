@@ -20,13 +20,14 @@ import sympy as sp
 
 from armkit.model.dynamics import EquationsOfMotion, derive_dynamics
 
-CACHE_VERSION = "armkit-dynamics-3"
+CACHE_VERSION = "armkit-dynamics-4"
 """Bump when the derivation's output form changes (the key also hashes the source of the
 derivation modules, :data:`DERIVATION_MODULES`, so an edited derivation never reads a
 stale entry)."""
 
 DERIVATION_MODULES = ("dynamics.py", "compact.py", "phasor.py", "simplify.py", "robot.py",
-                      "kinematics.py", "drive.py", "equations.py")
+                      "kinematics.py", "drive.py", "chain.py", "series.py", "equations.py",
+                      "spatial.py")
 
 SLOW_DERIVATION_S = 0.5
 """Derivations at least this slow [s] are stored on disk by :func:`cached_dynamics`."""
@@ -65,6 +66,11 @@ def content_key(robot, *extra: str) -> str:
                                         body.angular_jacobian)]
     if robot.drive is not None:
         parts.append(robot.drive.key())
+    for joint in robot.chain:
+        parts += [joint.joint, sp.srepr(joint.origin), sp.srepr(joint.axis),
+                  sp.srepr(joint.after)]
+    for link in robot.chain_bodies:
+        parts += [sp.srepr(x) for x in (link.mass, link.com, link.inertia)]
     parts += [f"{sp.srepr(k)}={float(v)!r}"
               for k, v in sorted(robot.params.items(), key=lambda kv: str(kv[0]))]
     for part in (*parts, *extra):
@@ -111,7 +117,8 @@ def cached_dynamics(robot, *, min_seconds: float = SLOW_DERIVATION_S):
     if time.perf_counter() - start >= min_seconds:
         fields = dict(M=eom.M, c=eom.c, g=eom.g, S=eom.S, christoffel=eom.christoffel,
                       kinetic=eom.kinetic, potential=eom.potential, torque=eom.torque,
-                      friction=eom.friction, rotor_inertia=eom.rotor_inertia)
+                      friction=eom.friction, rotor_inertia=eom.rotor_inertia,
+                      skew=eom.skew, series=eom.series)
         try:
             write_atomic(path, pickle.dumps(fields, protocol=pickle.HIGHEST_PROTOCOL))
         except OSError:

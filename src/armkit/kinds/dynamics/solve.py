@@ -11,20 +11,25 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
 from armkit.errors import ModelError, SpecError
 from armkit.kinds import SolveContext
 from armkit.kinds.dynamics.inputs import DynamicsInputs
+from armkit.kinds.dynamics.numeric import solve_numeric
 from armkit.kinds.dynamics.references import compare_references, reference_findings
 from armkit.kinds.dynamics.steps import dynamics_steps
-from armkit.model import Robot, derive_dynamics
+from armkit.model import Robot
 from armkit.model.coefficients import (
     CoefficientsUnavailable,
     DynamicCoefficients,
     dynamic_coefficients,
 )
 from armkit.model.equations import EquationsOfMotion, SkewCheck
+from armkit.model.series import ClosedFormTooLarge
+from armkit.numeric.cache import cached_dynamics
 from armkit.numeric.evaluate import numeric_function
+from armkit.numeric.recursive import RecursiveDynamics
 from armkit.results import ProblemResult, Reference
 
 NAME = "dynamics"
@@ -50,6 +55,9 @@ class Evaluation:
         ``u = M ddq + c + g + friction`` (``dq`` and ``ddq`` are zero unless given).
     friction : ndarray, shape (n,), optional
         Joint friction of the drive train (``None`` without one).
+    J : ndarray, shape (6, n), optional
+        The tip's geometric Jacobian (linear over angular velocity, base frame) of a
+        numeric spatial chain.
     """
 
     q: np.ndarray
@@ -58,12 +66,16 @@ class Evaluation:
     g: np.ndarray
     u: np.ndarray
     friction: np.ndarray | None = None
+    J: np.ndarray | None = None
 
 
 def solve(inputs: DynamicsInputs, context: SolveContext) -> ProblemResult:
     """Derive the model and evaluate it where ``[evaluate]`` asks."""
     spec, robot = inputs.spec, inputs.robot
-    eom = derive_dynamics(robot)
+    try:
+        eom = cached_dynamics(robot)
+    except ClosedFormTooLarge as exc:
+        return solve_numeric(inputs, context, str(exc))
     check = eom.skew_check
     grouping = group_coefficients(eom)
     evaluation = evaluate(inputs, eom)
@@ -103,18 +115,40 @@ def evaluate(inputs: DynamicsInputs, eom: EquationsOfMotion) -> Evaluation | Non
     q = state["q"]
     dq = state.get("dq", np.zeros(robot.n))
     ddq = state.get("ddq", np.zeros(robot.n))
+    if eom.series is not None:  # numeric chains: the Fourier sums, exactly, no compiling
+        M, c, g, u = eom.series.evaluate(q, dq, ddq)  # the links alone
+        friction = _friction(inputs, eom, dq)
+        if eom.rotor_inertia is not None:  # the drive train: M + B_m, friction in u
+            B = np.asarray(sp.Matrix(eom.rotor_inertia).subs(dict(robot.params)), dtype=float)
+            M, u = M + B, u + B @ ddq
+        if friction is not None:
+            u = u + friction
+        return Evaluation(q, M, c, g, u, friction, J=RecursiveDynamics.of(robot).jacobian(q))
     try:
         M = numeric_function(eom.M, [robot.q], params=robot.params, what="M(q)")(q)
         c = numeric_function(eom.c, [robot.q, robot.dq], params=robot.params,
                              what="c(q, dq)")(q, dq)[:, 0]
         g = numeric_function(eom.g, [robot.q], params=robot.params, what="g(q)")(q)[:, 0]
-        friction = None if eom.friction is None else numeric_function(
-            eom.friction, [robot.dq], params=robot.params, what="friction(dq)")(dq)[:, 0]
+        friction = _friction(inputs, eom, dq)
     except (ModelError, SpecError) as exc:
         message = exc.message if isinstance(exc, SpecError) else str(exc)
         raise inputs.spec.error(("evaluate",), message) from None
     u = M @ ddq + c + g + (friction if friction is not None else 0.0)
     return Evaluation(q, M, c, g, u, friction)
+
+
+def _friction(inputs: DynamicsInputs, eom: EquationsOfMotion, dq: np.ndarray
+              ) -> np.ndarray | None:
+    """Return the drive train's joint friction at ``dq`` (``None`` without one)."""
+    if eom.friction is None:
+        return None
+    robot = inputs.robot
+    try:
+        return np.asarray(numeric_function(eom.friction, [robot.dq], params=robot.params,
+                                           what="friction(dq)")(dq)[:, 0], dtype=float)
+    except (ModelError, SpecError) as exc:
+        message = exc.message if isinstance(exc, SpecError) else str(exc)
+        raise inputs.spec.error(("evaluate",), message) from None
 
 
 def record(robot: Robot, eom: EquationsOfMotion, check: SkewCheck, grouping: Grouping,
@@ -140,6 +174,8 @@ def record(robot: Robot, eom: EquationsOfMotion, check: SkewCheck, grouping: Gro
                        u_value=evaluation.u)
         if evaluation.friction is not None:
             results["friction_value"] = evaluation.friction
+        if evaluation.J is not None:
+            results["J_value"] = evaluation.J
     return results
 
 
