@@ -136,6 +136,57 @@ NOTEBOOKS: dict[str, list[tuple[str, str]]] = {
                  "slow = armkit.solve(spec.with_values({\"observer.gain\": 10}))\n"
                  "result.results[\"detected_at\"], slow.results[\"detected_at\"]"),
     ],
+    "urdf_tracking": [
+        ("md", "# From a URDF to a tracking simulation\n\nThe UR5 shipped with armkit "
+               "(`robots/ur5`, from example-robot-data): its dynamics read from the URDF, "
+               "compiled once, then a computed-torque law tracking a joint trajectory, "
+               "simulated with RK4 and animated."),
+        ("code", "import numpy as np\nimport armkit\n\n"
+                 "spec = armkit.load_spec(\"robots/ur5\")\n"
+                 "robot = armkit.robot_from_spec(spec)\nrobot"),
+        ("md", "The model is compiled once (batched M, c, g and u; the derivation is cached on "
+               "disk, so a second run skips it):"),
+        ("code", "fast = armkit.compile_dynamics(robot)\nfast"),
+        ("md", "## Computed torque\n\n$u = M(q)(\\ddot q_d + K_D \\dot e + K_P e) + "
+               "c(q, \\dot q) + g(q)$ with $e = q_d - q$, from an initial error of 0.1 rad "
+               "on every joint; gains in 1/s² and 1/s:"),
+        ("code", "Kp, Kd, dt, T = 100.0, 20.0, 0.002, 2.0\n"
+                 "t = np.arange(0.0, T + dt / 2, dt)\n"
+                 "q0 = np.array([0.3, -1.2, 1.5, -0.8, 1.1, 0.4])\n"
+                 "w = np.array([1.0, 0.8, 1.2, 1.5, 0.9, 1.1])  # [rad/s]\n"
+                 "def desired(time):\n"
+                 "    return (q0 + 0.4 * np.sin(w * time), 0.4 * w * np.cos(w * time),\n"
+                 "            -0.4 * w**2 * np.sin(w * time))\n\n"
+                 "def f(time, x):\n"
+                 "    q, dq = x[:6], x[6:]\n"
+                 "    qd, dqd, ddqd = desired(time)\n"
+                 "    u = fast.u(q, dq, ddqd + Kd * (dqd - dq) + Kp * (qd - q))\n"
+                 "    return np.concatenate([dq, fast.forward(q, dq, u)])\n\n"
+                 "x = np.concatenate([q0 - 0.1, np.zeros(6)])\n"
+                 "states = [x]\n"
+                 "for k in range(len(t) - 1):  # RK4\n"
+                 "    h, tk = dt, t[k]\n"
+                 "    k1 = f(tk, x); k2 = f(tk + h / 2, x + h / 2 * k1)\n"
+                 "    k3 = f(tk + h / 2, x + h / 2 * k2); k4 = f(tk + h, x + h * k3)\n"
+                 "    x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)\n"
+                 "    states.append(x)\n"
+                 "q = np.array(states)[:, :6]\n"
+                 "error = np.array([desired(tk)[0] for tk in t]) - q\n"
+                 "print(f\"max |e| at t = 0: {abs(error[0]).max():.3f} rad, at t = {T:g} s: "
+                 "{abs(error[-1]).max():.2e} rad\")"),
+        ("md", "With the exact model the error obeys $\\ddot e + K_D \\dot e + K_P e = 0$, "
+               "a double pole at $-10$ 1/s: $e(t) = (e_0 + (\\dot e_0 + 10 e_0)\\,t)\\,"
+               "e^{-10t}$ with $e_0 = 0.1$ rad and $\\dot e_0 = 0.4\\,w$ (the arm starts at "
+               "rest). The simulation against that closed form [rad]:"),
+        ("code", "e0, de0 = error[0], 0.4 * w\n"
+                 "closed = (e0 + (de0 + 10 * e0) * T) * np.exp(-10 * T)\n"
+                 "np.abs(error[-1]).max(), np.abs(closed).max()"),
+        ("md", "The arm, seen from the side (x–z):"),
+        ("code", "from armkit.kinds.animations import arm_animation\n"
+                 "desired_q = np.array([desired(tk)[0] for tk in t])\n"
+                 "arm_animation(robot, \"UR5, computed torque\", t, "
+                 "{\"desired\": desired_q, \"arm\": q})"),
+    ],
 }
 
 
