@@ -220,3 +220,11 @@ def test_problem_result_shows_its_report_section_and_figures(tmp_path):
     assert "math" in checker.tags and "figcaption" in checker.tags
     assert "data:image/svg+xml;base64," in page
     assert page.startswith('<div class="armkit-nb"><style>')
+
+
+def test_a_spatial_arm_is_drawn_in_3d_with_its_frames():
+    arm = armkit.dh_chain([armkit.DHLink("R", a=1, alpha=sp.pi / 2, mass=1),
+                           armkit.DHLink("R", a=1, mass=1)])
+    page = armkit.notebook.draw(arm, [0.2, 0.4])._repr_html_()
+    check_html(page)
+    assert "z [m]" in page and page.count("<path") > 10  # links, three axes per frame, grid

@@ -22,7 +22,7 @@ from armkit.model.coefficients import DynamicCoefficients
 from armkit.notebook.animation import animation_html
 from armkit.notebook.style import wrap
 from armkit.numeric.compile import CompiledFunction
-from armkit.numeric.evaluate import CompiledDynamics
+from armkit.numeric.evaluate import CompiledDynamics, numeric_function
 from armkit.numeric.points import chain_points
 from armkit.report.html import problem_html
 from armkit.report.mathml import to_mathml
@@ -155,6 +155,7 @@ def _robot_svg(robot: Robot, q: np.ndarray, params: Mapping[sp.Symbol, float] | 
         else:
             ax = fig.add_subplot(projection="3d")
             ax.plot(points[:, 0], points[:, 1], points[:, 2], "-o", lw=3, color="tab:blue")
+            _draw_frames(ax, robot, q, params, points)
             ax.set_xlabel("x [m]")
             ax.set_ylabel("y [m]")
             ax.set_zlabel("z [m]")
@@ -168,9 +169,29 @@ def _robot_svg(robot: Robot, q: np.ndarray, params: Mapping[sp.Symbol, float] | 
     return svg[svg.index("<svg"):]
 
 
+def _draw_frames(ax: Any, robot: Robot, q: np.ndarray,
+                 params: Mapping[sp.Symbol, float] | None, points: np.ndarray) -> None:
+    """Draw each joint frame's x, y, z axes (red, green, blue) on a 3-D axes."""
+    if not robot.frames:
+        return
+    frames = sp.Matrix.vstack(*(sp.Matrix(T) for T in robot.frames))
+    values = {**robot.params, **(params or {})}
+    stacked = numeric_function(frames, [robot.q], params=values, what="the joint frames")(q)
+    reach = float(np.ptp(points, axis=0).max()) or 1.0
+    for k in range(len(robot.frames)):
+        T = np.asarray(stacked[4 * k: 4 * k + 4], dtype=float)
+        origin = T[:3, 3]
+        for axis, color in zip(range(3), ("tab:red", "tab:green", "tab:blue"), strict=True):
+            tip = origin + 0.12 * reach * T[:3, axis]
+            ax.plot(*zip(origin, tip, strict=True), color=color, lw=1)
+
+
 def robot_html(robot: Robot, q: Sequence[float] | None = None,
                params: Mapping[sp.Symbol, float] | None = None) -> str:
-    """Return the robot's joints and bodies and a drawing of the arm at ``q`` (default 0)."""
+    """Return the robot's joints and bodies and a drawing of the arm at ``q`` (default 0).
+
+    Spatial arms are drawn in 3-D with each joint frame's x, y, z axes (red, green, blue).
+    """
     config = np.zeros(robot.n) if q is None else np.asarray(q, dtype=float)
     names = {"R": "revolute", "P": "prismatic"}
     rows = "".join(
