@@ -17,6 +17,7 @@ import sympy as sp
 from armkit.errors import SpecError
 from armkit.model.drive import JointDrive, check_drive, drive_or_none
 from armkit.model.robot import Robot
+from armkit.spec.messages import suggest
 from armkit.spec.table import Table
 
 DRIVE_KEYS = frozenset({"motor_inertia", "gear_ratio", "viscous", "coulomb"})
@@ -63,4 +64,37 @@ def with_drive_rows(robot: Robot, rows: Sequence[Table], names: Mapping[str, sp.
     return replace(robot, drive=drive_or_none(drives))
 
 
-__all__ = ["DRIVE_KEYS", "joint_drive", "with_drive_rows"]
+def urdf_drive_rows(robot: Robot, rows: Sequence[Table], joint_names: Sequence[str],
+                    names: Mapping[str, sp.Basic]) -> Robot:
+    """Return the URDF ``robot`` with the drive train of its ``[[robot.joints]]`` rows.
+
+    Each row names a moving joint of the chain (``name = "<urdf joint name>"``) and gives
+    some of :data:`DRIVE_KEYS`; joints without a row have no drive. The drives are put in
+    chain order (``joint_names``, the order of q1..qn).
+
+    Raises
+    ------
+    SpecError
+        Located at the row: an unknown key, a missing ``name``, a name that is not a
+        joint of the chain (the message lists the chain's joints), a joint given twice,
+        or a bad drive value.
+    """
+    drives = [JointDrive()] * len(joint_names)
+    given: dict[str, int] = {}
+    for index, row in enumerate(rows):
+        row.check_keys(DRIVE_KEYS | {"name"})
+        joint = row.string("name")
+        if joint not in joint_names:
+            raise row.error("name", f"{row.name}: {joint!r} is not a moving joint of the "
+                            f"chain{suggest(joint, joint_names)}; its joints are "
+                            f"{', '.join(joint_names)}")
+        if joint in given:
+            raise row.error("name", f"{row.name}: joint {joint!r} is given twice (also in "
+                            f"row {given[joint] + 1})")
+        given[joint] = index
+        drives[joint_names.index(joint)] = joint_drive(row, names, robot.params, row.name)
+    drive = drive_or_none(drives) if rows else None
+    return replace(robot, drive=drive) if drive is not None else robot
+
+
+__all__ = ["DRIVE_KEYS", "joint_drive", "urdf_drive_rows", "with_drive_rows"]

@@ -6,6 +6,7 @@ or ``urdf = "FILE.urdf"`` (docs/urdf.md).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Literal
 
@@ -26,13 +27,13 @@ from armkit.model.robot import (
 )
 from armkit.model.symbols import joint_symbols
 from armkit.spec.document import Spec, Table, robot_form
-from armkit.spec.drive import DRIVE_KEYS, with_drive_rows
+from armkit.spec.drive import DRIVE_KEYS, urdf_drive_rows, with_drive_rows
 
 ROBOT_KEYS = {"name", "gravity", "tool", "q", "tip", "planar", "dh", "bodies"}
 PLANAR_KEYS = {"joint", "length", "com", "mass", "inertia", "angle", "name", *DRIVE_KEYS}
 DH_KEYS = {"joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "name", *DRIVE_KEYS}
 BODY_KEYS = {"name", "mass", "inertia", "com", "angle"}
-URDF_KEYS = {"name", "gravity", "urdf", "base", "tip"}
+URDF_KEYS = {"name", "gravity", "urdf", "base", "tip", "joints"}
 MAX_JOINTS = 12
 
 
@@ -121,8 +122,6 @@ def robot_from_spec(spec: Spec) -> Robot:
     else:
         built, inertial = _bodies_robot(spec, robot, rows, names, params, name)
     if not inertial:
-        from dataclasses import replace
-
         built = replace(built, inertial=False)
     return built
 
@@ -214,7 +213,8 @@ def _urdf_robot(spec: Spec, robot: Table) -> Robot:
     """Build the robot of ``[robot] urdf = "FILE.urdf"`` (path relative to the spec file).
 
     ``base`` and ``tip`` name links (defaults in docs/urdf.md); ``gravity`` defaults to
-    ``(0, 0, -9.81)`` [m/s^2]. A URDF error is located at the key it concerns.
+    ``(0, 0, -9.81)`` [m/s^2]. Optional ``[[robot.joints]]`` rows give the drive train of
+    named joints (docs/drive-train.md). A URDF error is located at the key it concerns.
     """
     from armkit.model.urdf import read_urdf, urdf_robot
 
@@ -237,4 +237,5 @@ def _urdf_robot(spec: Spec, robot: Table) -> Robot:
                    "urdf")
         raise robot.error(key, message) from None
     name = robot.string("name", "") or chain.name
-    return urdf_robot(chain, gravity=gravity, name=name)
+    built = replace(urdf_robot(chain, gravity=gravity, name=name), params=dict(spec.params))
+    return urdf_drive_rows(built, robot.tables("joints"), chain.joint_names, names)
