@@ -18,6 +18,7 @@ from armkit.errors import SpecError
 from armkit.kinds.dynamics.inputs import read
 from armkit.kinds.dynamics.solve import evaluate
 from armkit.model.dynamics import derive_dynamics
+from armkit.numeric.cache import content_key
 from armkit.spec import load_spec, robot_from_spec
 
 from .test_urdf_form import write
@@ -47,6 +48,7 @@ def test_rows_add_reflected_inertia_and_friction_in_chain_order(tmp_path):
     plain_robot, plain = _evaluation(_spec(tmp_path / "a", ""))
     robot, driven = _evaluation(_spec(tmp_path / "b", ROWS, "[params]\nI_m = 0.002\n"))
     assert plain_robot.drive is None and robot.drive is not None
+    assert content_key(plain_robot) != content_key(robot)  # cached compiled code stays apart
     np.testing.assert_allclose(driven.M - plain.M, np.diag([100 * 0.002, 0.0]), atol=1e-12)
     dq = np.array([1.0, -1.0])  # the spec's [evaluate] dq
     friction = np.array([0.0, 0.5 * dq[1] - 0.2])  # F_v dq + F_s^- for dq < 0
