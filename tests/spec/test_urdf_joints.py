@@ -80,6 +80,7 @@ def test_bad_rows_are_located(tmp_path, rows, line, message):
     assert caught.value.line == line and message in caught.value.message
 
 
+@pytest.mark.slow  # the UR5's closed form and Pinocchio: 0.9-2.1 s
 def test_ur5_rows_match_pinocchio_armature_and_friction(tmp_path):
     pin = pytest.importorskip("pinocchio")
     shutil.copy(ROBOTS / "ur5.urdf", tmp_path / "ur5.urdf")
