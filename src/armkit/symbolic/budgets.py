@@ -333,6 +333,11 @@ INTERACTION_TIDY = TidyBudget(
     "factored (`factor(together(e))`) for display, and tested zero by cancellation; "
     "larger ones are kept and tested at random points.",
     strategy="factor")
+INTERACTION_SYMBOLIC_NULL = Budget(
+    "interaction-matrix symbolic null space", 2000,
+    "Without an evaluation point, the free-variable null-space basis of J is solved "
+    "symbolically (LU on the pivot block, then cancel and factor) only when J has at most "
+    "this many operations; else only the generic rank is given.")
 REDUNDANCY_SYMBOLIC = Budget(
     "redundancy symbolic", 300,
     "Exact redundancy-resolution forms (minimum norm, damped, weighted, two-task "
@@ -353,7 +358,8 @@ __all__ = [
     "CONSTRAINED_CANCEL", "CONSTRAINED_FACTOR", "CONSTRAINED_SINGULAR_SOLVE",
     "CONSTRAINED_STEP_PRINT", "CONSTRAINED_TIDY", "CONSTRAINED_TRIG_EXPAND",
     "CONSTRAINED_TRIG_EXPAND_FACTOR", "DYNAMICS_STEP_PRINT", "FEATURE_EXPAND",
-    "INTERACTION_TIDY", "ISOTROPY_AT_POINT", "ISOTROPY_SOLVE", "LATEX_EXPORT",
+    "INTERACTION_SYMBOLIC_NULL", "INTERACTION_TIDY", "ISOTROPY_AT_POINT", "ISOTROPY_SOLVE",
+    "LATEX_EXPORT",
     "PLANAR_BODIES_TIDY", "REDUNDANCY_SYMBOLIC", "REGION_CONDITION_SOLVE", "SINGULAR_FACTOR_SOLVE",
     "SINGULAR_FACTOR_TIDY", "SINGULAR_MINORS_SOLVE", "SPATIAL_CHAIN_TIDY", "SYMBOLIC_SKEW_CHECK",
     "SolveBudget",

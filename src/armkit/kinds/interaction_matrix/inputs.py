@@ -14,7 +14,7 @@ from typing import Mapping
 import numpy as np
 import sympy as sp
 
-from armkit.errors import MissingValueError, ModelError, PhysicalValueError
+from armkit.errors import MissingValueError, PhysicalValueError
 from armkit.kinds.interaction_matrix.arm import read_arm
 from armkit.kinds.interaction_matrix.comparison import (
     COMPARISON_KEYS,
@@ -22,8 +22,10 @@ from armkit.kinds.interaction_matrix.comparison import (
     read_bounds,
     read_comparison,
 )
+from armkit.kinds.interaction_matrix.feature_inputs import need_values, read_feature, read_focal
 from armkit.kinds.interaction_matrix.poses import read_pose
 from armkit.kinds.interaction_matrix.shapes import SHAPES, ShapeProblem, read_shape
+from armkit.kinds.interaction_matrix.symbolic_inputs import SymbolicProblem, read_symbolic
 from armkit.spec.document import Spec, Table
 from armkit.vision.camera import points_in_camera
 from armkit.vision.eye_in_hand import EyeInHandSettings
@@ -31,10 +33,7 @@ from armkit.vision.features import (
     CompiledFeature,
     Feature,
     ImageSymbols,
-    barycenter_feature,
-    expression_feature,
     image_symbols,
-    points_feature,
 )
 from armkit.vision.ibvs import (
     DEPTH_SOURCES,
@@ -131,56 +130,6 @@ class InteractionProblem:
         return values
 
 
-def _need_values(table: Table, key: str, expr: sp.Basic, known: set, what: str) -> None:
-    missing = expr.free_symbols - known
-    if missing:
-        names = ", ".join(sorted(map(str, missing)))
-        raise table.error(key, f"{table.where(key)}: {what} uses {names}, which has no "
-                          "numeric value (give it in [params])")
-
-
-def _focal(spec: Spec, camera: Table) -> tuple[sp.Expr, float]:
-    raw = camera.raw("focal")
-    if isinstance(raw, str) and raw.strip() in spec.symbols:
-        name = raw.strip()
-        symbol = spec.symbols[name]
-        if symbol not in spec.params:
-            raise camera.error("focal", f"[camera] focal {name!r} needs a numeric value for the "
-                               f"numeric results: add [params] {name} = ...")
-        value = spec.params[symbol]
-        if not value > 0:
-            raise spec.error(("params", name), f"[params] {name} is the focal length and must "
-                             f"be > 0, got {value:g}", PhysicalValueError)
-        return sp.Symbol(name, positive=True), value
-    if isinstance(raw, str) and raw.strip().isidentifier():
-        name = raw.strip()
-        raise camera.error("focal", f"[camera] focal {name!r} is not a declared symbol: add "
-                           f"symbols = [\"{name}\"] and [params] {name} = ... at the top level, "
-                           "or give a number")
-    value = camera.number("focal", positive=True)
-    return sp.Float(value), value
-
-
-def _feature(features: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basic],
-             known: set) -> Feature:
-    raw = features.raw("feature", "barycenter")
-    if isinstance(raw, str):
-        choice = features.string("feature", "barycenter",
-                                 choices=("points", "barycenter", *SHAPES))
-        return points_feature(symbols) if choice == "points" else barycenter_feature(symbols)
-    expressions = features.expr_vector("feature", names)
-    if not expressions:
-        raise features.error("feature", "[features] feature: an expression list needs at least "
-                             "one entry")
-    try:
-        feature = expression_feature(expressions, symbols)
-    except ModelError as exc:
-        raise features.error("feature", f"[features] feature: {exc}") from None
-    for e in expressions:
-        _need_values(features, "feature", e, known, "the feature")
-    return feature
-
-
 def _secondary(servo: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basic],
                constants: Mapping[sp.Symbol, float], known: set) -> tuple[Task, ...]:
     tasks: list[Task] = []
@@ -195,7 +144,7 @@ def _secondary(servo: Table, symbols: ImageSymbols, names: Mapping[str, sp.Basic
                 raise row.error("gain", "a velocity task has no gain")
             tasks.append(VelocityTask(tuple(row.vector("velocity", length=6)), name))
             continue
-        feature = _feature(row, symbols, names, known)
+        feature = read_feature(row, symbols, names, known)
         tasks.append(FeatureTask(feature.compile(constants), row.number("gain", 1.0,
                                                                         positive=True), name))
     return tuple(tasks)
@@ -251,7 +200,7 @@ def _servo(spec: Spec, symbols: ImageSymbols, compiled: CompiledFeature,
 def _image_model(spec: Spec, camera: Table, n: int
                  ) -> tuple[ImageSymbols, float, dict[str, sp.Basic], dict[sp.Symbol, float]]:
     """Return the image symbols, the focal value, the expression names and the constants."""
-    focal_expr, focal = _focal(spec, camera)
+    focal_expr, focal = read_focal(spec, camera)
     symbols = image_symbols(n, focal_expr)
     image_names = symbols.names()
     names = spec.names(**image_names)
@@ -266,7 +215,7 @@ def _compile(features: Table, feature: Feature, constants: Mapping[sp.Symbol, fl
              ) -> CompiledFeature:
     try:
         return feature.compile(constants)
-    except MissingValueError as exc:  # pragma: no cover - _need_values catches this first
+    except MissingValueError as exc:  # pragma: no cover - need_values catches this first
         raise features.error("feature", f"[features] feature: {exc}") from None
 
 
@@ -311,7 +260,7 @@ def _candidates(evaluate: Table, names: Mapping[str, sp.Basic], known: set,
     candidates = []
     for i in range(rows.shape[0]):
         motion = rows[i, :].T
-        _need_values(evaluate, "candidates", motion, known, f"candidate {i + 1}")
+        need_values(evaluate, "candidates", motion, known, f"candidate {i + 1}")
         _check_real(evaluate, "candidates", motion, values, f"candidate {i + 1}")
         candidates.append(Candidate(labels[i], motion))
     return tuple(candidates)
@@ -345,7 +294,7 @@ def _stated(reference: Table, names: Mapping[str, sp.Basic], known: set,
                                   "entries")
         for k in range(null_motions.rows):
             motion = null_motions[k, :].T
-            _need_values(reference, "null_motions", motion, known, f"motion {k + 1}")
+            need_values(reference, "null_motions", motion, known, f"motion {k + 1}")
             _check_real(reference, "null_motions", motion, values, f"motion {k + 1}")
     return StatedAnswers(
         J=J, J_value=J_value, null_motions=null_motions,
@@ -354,10 +303,11 @@ def _stated(reference: Table, names: Mapping[str, sp.Basic], known: set,
         nullity_at_least=reference.integer("nullity_at_least", None, minimum=0))
 
 
-def read(spec: Spec) -> InteractionProblem | ShapeProblem:
+def read(spec: Spec) -> InteractionProblem | ShapeProblem | SymbolicProblem:
     """Read and check every kind-specific key of ``spec``, ``[reference]`` included.
 
-    Cheap: no derivation and no simulation (``armkit check`` stops here).
+    Cheap: no derivation and no simulation (``armkit check`` stops here). Without
+    ``[evaluate]`` the problem is symbolic only (:func:`.symbolic_inputs.read_symbolic`).
 
     Raises
     ------
@@ -370,13 +320,20 @@ def read(spec: Spec) -> InteractionProblem | ShapeProblem:
     features = spec.table("features", required=True)
     shape = features.raw("feature", None)
     if isinstance(shape, str) and shape in SHAPES:
-        focal_expr, focal_value = _focal(spec, camera)
+        if "evaluate" not in spec.data:
+            raise features.error("feature", f"[features] feature = {shape!r}: lines, moments "
+                                 "and ellipses are built at an object given in [evaluate] "
+                                 "(their interaction matrix is evaluated there): add "
+                                 "[evaluate]")
+        focal_expr, focal_value = read_focal(spec, camera)
         return read_shape(spec, shape, focal_expr, focal_value)
     features.check_keys(("points", "feature"))
     n = features.integer("points", minimum=1, maximum=MAX_POINTS)
+    if "evaluate" not in spec.data:
+        return read_symbolic(spec, camera, features, n)
     symbols, focal, names, constants = _image_model(spec, camera, n)
     known = set(constants) | set(symbols.stacked) | set(symbols.Z)
-    feature = _feature(features, symbols, names, known)
+    feature = read_feature(features, symbols, names, known)
     compiled = _compile(features, feature, constants)
     evaluate = spec.table("evaluate", required=True)
     evaluate.check_keys(("u", "v", "Z", "candidates", "candidate_names"))

@@ -44,6 +44,8 @@ from armkit.kinds.interaction_matrix.servo import (
 )
 from armkit.kinds.interaction_matrix.shapes import ShapeProblem, solve_shape
 from armkit.kinds.interaction_matrix.steps import derivation_steps
+from armkit.kinds.interaction_matrix.symbolic_inputs import SymbolicProblem
+from armkit.kinds.interaction_matrix.symbolic_solve import solve_symbolic
 from armkit.results import Animation, Figure, Layer, ProblemResult, Reference, frame_indices
 from armkit.vision.eye_in_hand import EyeInHandRun, simulate_eye_in_hand
 from armkit.vision.features import VELOCITY_NAMES
@@ -227,18 +229,21 @@ def _extra_figures(problem: InteractionProblem, extras: _Extras, context: SolveC
     return figures
 
 
-def solve(problem: InteractionProblem | ShapeProblem, context: SolveContext) -> ProblemResult:
+def solve(problem: InteractionProblem | ShapeProblem | SymbolicProblem, context: SolveContext
+          ) -> ProblemResult:
     """Derive J, its null space, check the candidates and references, and run IBVS.
 
     Parameters
     ----------
-    problem : InteractionProblem or ShapeProblem
+    problem : InteractionProblem, ShapeProblem or SymbolicProblem
         What :func:`armkit.kinds.interaction_matrix.inputs.read` read from the spec.
     context : SolveContext
         Output folder, progress, and ``quick`` (at most 400 IBVS samples).
     """
     if isinstance(problem, ShapeProblem):
         return solve_shape(problem, context)
+    if isinstance(problem, SymbolicProblem):
+        return solve_symbolic(problem, context)
     if context.quick:
         problem = problem.with_quick_servo()
     # compute

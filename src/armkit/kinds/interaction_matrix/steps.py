@@ -18,6 +18,7 @@ from armkit.kinds.interaction_matrix.printing import (
     row_latex,
     textbook_latex,
 )
+from armkit.kinds.interaction_matrix.symbolic_inputs import SymbolicProblem
 from armkit.results import Step
 from armkit.symbolic.latex import latex
 from armkit.vision.features import point_interaction_matrix
@@ -27,7 +28,7 @@ def _numbers(values: np.ndarray) -> str:
     return "(" + ", ".join(f"{x:.4g}" for x in values) + ")"
 
 
-def point_feature_step(problem: InteractionProblem) -> Step:
+def point_feature_step(problem: InteractionProblem | SymbolicProblem) -> Step:
     """Return the step stating the point interaction matrix ``J_{p_i}``."""
     ui, vi = sp.Symbol("u_i", real=True), sp.Symbol("v_i", real=True)
     Zi = sp.Symbol("Z_i", positive=True)
@@ -40,7 +41,7 @@ def point_feature_step(problem: InteractionProblem) -> Step:
                  "J_{p_i} = " + latex(J_point),))
 
 
-def chain_rule_step(problem: InteractionProblem) -> Step:
+def chain_rule_step(problem: InteractionProblem | SymbolicProblem) -> Step:
     """Return the step deriving J of the feature from the stacked point matrices."""
     sym, feature = problem.symbols, problem.feature
     chain = [rf"\mathbf f = {ordered_matrix_latex(sp.Matrix(feature.expressions))}",
