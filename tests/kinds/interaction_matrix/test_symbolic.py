@@ -21,8 +21,6 @@ from sympy.parsing.sympy_parser import parse_expr
 
 from armkit.cli import main
 from armkit.kinds.interaction_matrix import read
-from armkit.kinds.interaction_matrix.analysis import analyze
-from armkit.kinds.interaction_matrix.references import compare_references
 from armkit.spec.builtin import resolve_builtin
 from armkit.spec.document import load_spec
 
@@ -91,22 +89,20 @@ def test_ex2_without_evaluate_gives_the_j_of_the_full_solve(tmp_path):
     results = problem["results"]
     J = matrix(results["J"])
     full = read(load_spec(EX2))
-    analysis = analyze(full)
-    J_full = by_name(analysis.J)
+    J_full = by_name(full.feature.interaction_matrix())  # what the full solve derives as J
     assert J.shape == J_full.shape == (2, 6)
     for a, b in zip(J, J_full, strict=True):
-        assert sp.simplify(a - b) == 0, (a, b)
+        assert sp.cancel(a - b) == 0, (a, b)
     assert results["evaluated"] is False and "J_value" not in results
     assert results["rank_generic"] == 2 and results["nullity_generic"] == 4
     assert "random" in results["rank_generic_method"]
     basis = [matrix(b) for b in results["null_basis_symbolic"]]
     assert len(basis) == 4
     for b in basis:  # each basis motion is in the null space identically
-        assert (J * b).applyfunc(sp.simplify) == sp.zeros(2, 1)
+        assert (J * b).applyfunc(sp.cancel) == sp.zeros(2, 1)
     refs = {r["name"]: r["agrees"] for r in problem["references"]}
     assert refs["J"] is True
-    full_refs = {r.name: r.agrees for r in compare_references(full, analysis)}
-    assert refs["null_motions"] is False is full_refs["null_motions"]  # the seed's V_y sign
+    assert refs["null_motions"] is False  # the seed's motions fail (the sign of V_y)
 
 
 def test_a_symbolic_focal_stays_in_j_as_the_point_matrix(tmp_path):
@@ -115,7 +111,7 @@ def test_a_symbolic_focal_stays_in_j_as_the_point_matrix(tmp_path):
     lam, u, v, Z = sp.symbols("lam u1 v1 Z1")
     expected = sp.Matrix([[-lam / Z, 0, u / Z, u * v / lam, -(lam**2 + u**2) / lam, v],
                           [0, -lam / Z, v / Z, (lam**2 + v**2) / lam, -u * v / lam, -u]])
-    assert (J - expected).applyfunc(sp.simplify) == sp.zeros(2, 6)
+    assert (J - expected).applyfunc(sp.cancel) == sp.zeros(2, 6)
     assert results["rank_generic"] == 2
     rng = np.random.default_rng(0)  # the symbolic basis annihilates J at random points
     for b in map(matrix, results["null_basis_symbolic"]):

@@ -98,7 +98,8 @@ def _null_basis(J: sp.Matrix, first: np.ndarray, check: tuple[dict, np.ndarray] 
     free = [VELOCITY_NAMES[j] for j in range(6) if j not in pivots]
     return rank, basis, ("free-variable basis in " + ", ".join(free)
                          + f" (pivots {', '.join(VELOCITY_NAMES[j] for j in pivots)}), "
-                         "checked at a further random point")
+                         "valid where its denominators do not vanish, checked at a further "
+                         "random point")
 
 
 def _is_zero(expr: sp.Expr, points: list[tuple[dict, np.ndarray]]) -> bool:
