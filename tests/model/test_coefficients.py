@@ -46,3 +46,33 @@ def test_regressor_reproduces_torque_3r():
     monomials = sorted({m for p in polys for m in p})
     matrix = sp.Matrix([[p.get(m, 0) for m in monomials] for p in polys])
     assert matrix.rank() == len(k.symbols) == 9
+
+
+def test_integer_multiples_are_absorbed_the_textbook_way():
+    """Uniform rods (I = m l²/12) on a 2-link DH arm: M = [[a1 + 2 a2 c2, a3 + a2 c2], ...]."""
+    import numpy as np
+
+    from armkit.model import DHLink, dh_chain
+    from armkit.model.dynamics import derive_dynamics
+
+    l1, l2, m1, m2, g0 = sp.symbols("l1 l2 m1 m2 g0", positive=True)
+    rods = [DHLink("R", a=l, mass=m, com=(-l / 2, 0, 0), inertia=sp.diag(0, m * l**2 / 12,
+                                                                       m * l**2 / 12))
+            for l, m in ((l1, m1), (l2, m2))]
+    eom = derive_dynamics(dh_chain(rods, gravity=(0, -g0, 0)))
+    k = dynamic_coefficients(eom)
+    a1, a2, a3 = k.symbols[:3]
+    q2 = eom.robot.q[1]
+    assert sp.simplify(k.M - sp.Matrix([[a1 + 2 * a2 * sp.cos(q2), a3 + a2 * sp.cos(q2)],
+                                        [a3 + a2 * sp.cos(q2), a3]])) == sp.zeros(2, 2)
+    assert sp.simplify(k.definitions[1] - l1 * l2 * m2 / 2) == 0
+    # the model in the coefficients is the model: u = Y a at random states and parameters
+    rng = np.random.default_rng(3)
+    robot = eom.robot
+    u = sp.Matrix(eom.M) * sp.Matrix(robot.ddq) + sp.Matrix(eom.c) + sp.Matrix(eom.g)
+    Ya = sp.Matrix(k.regressor) * sp.Matrix(k.definitions)
+    for _ in range(5):
+        values = dict(zip((*robot.q, *robot.dq, *robot.ddq, l1, l2, m1, m2, g0),
+                          rng.uniform(0.3, 2.0, 11), strict=True))
+        assert np.allclose(np.array(u.subs(values), float), np.array(Ya.subs(values), float),
+                           rtol=1e-12, atol=1e-12)

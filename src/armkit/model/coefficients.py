@@ -13,6 +13,7 @@ For the planar 2R this yields exactly the slides' :math:`a_1 \ldots a_5`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -145,6 +146,33 @@ class _Basis:
         return sum((w * s for w, s in zip(weights, symbols, strict=True)), sp.Integer(0))
 
 
+def _textbook_scales(M: sp.Matrix, g: sp.Matrix, symbols: list[sp.Symbol]) -> list[sp.Rational]:
+    r"""Return, per coefficient, the rational factor that makes its smallest multiple 1.
+
+    A coefficient found as a primitive polynomial may appear in M and g only as
+    :math:`a_1/3` or :math:`a_2 c_2/2` (a uniform rod: :math:`I = m l^2/12`); the textbook
+    absorbs such factors into the coefficient (:math:`a_1 + 2 a_2 c_2`, not
+    :math:`a_1/3 + a_2 c_2`). The factor is the greatest common divisor of the rational
+    contents of :math:`\partial m_{ij}/\partial a_k` and :math:`\partial g_i/\partial a_k`.
+    """
+    scales = []
+    entries = [*M, *g]
+    for a in symbols:
+        numerators, denominators = [], []
+        for entry in entries:
+            part = sp.expand(sp.diff(entry, a))
+            if part == 0:
+                continue
+            content = abs(sp.Rational(part.as_content_primitive()[0]))
+            numerators.append(int(content.p))
+            denominators.append(int(content.q))
+        if not numerators:
+            scales.append(sp.Integer(1))
+            continue
+        scales.append(sp.Rational(math.gcd(*numerators), math.lcm(*denominators)))
+    return scales
+
+
 @lru_cache(maxsize=32)
 def dynamic_coefficients(eom: EquationsOfMotion) -> DynamicCoefficients:
     """Find the dynamic coefficients of ``eom`` and rewrite the model in them.
@@ -193,7 +221,15 @@ def dynamic_coefficients(eom: EquationsOfMotion) -> DynamicCoefficients:
         for j in range(i, n):
             M[i, j] = M[j, i] = rewrite(eom.M[i, j])
     g = sp.Matrix([rewrite(e) for e in eom.g])
+    scale = _textbook_scales(M, g, symbols)
+    if any(r != 1 for r in scale):  # integer multiples absorbed, as the textbook writes them
+        back = {a: a / r for a, r in zip(symbols, scale, strict=True) if r != 1}
+        M = M.applyfunc(lambda e: sp.expand(e.xreplace(back)))
+        g = g.applyfunc(lambda e: sp.expand(e.xreplace(back)))
+        basis.exprs = [sp.expand(r * e) for r, e in zip(scale, basis.exprs, strict=True)]
     c = sp.Matrix([collect_trig(rewrite(e), list(symbols)) for e in eom.c])
+    if any(r != 1 for r in scale):
+        c = c.applyfunc(lambda e: collect_trig(sp.expand(e.xreplace(back)), list(symbols)))
     u = M * sp.Matrix(robot.ddq) + c + g
     Y = sp.Matrix(n, len(symbols), lambda i, j: sp.expand(sp.diff(u[i], symbols[j])))
     Y = Y.applyfunc(collect_trig)
