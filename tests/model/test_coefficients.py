@@ -56,9 +56,9 @@ def test_integer_multiples_are_absorbed_the_textbook_way():
     from armkit.model.dynamics import derive_dynamics
 
     l1, l2, m1, m2, g0 = sp.symbols("l1 l2 m1 m2 g0", positive=True)
-    rods = [DHLink("R", a=l, mass=m, com=(-l / 2, 0, 0), inertia=sp.diag(0, m * l**2 / 12,
-                                                                       m * l**2 / 12))
-            for l, m in ((l1, m1), (l2, m2))]
+    rods = [DHLink("R", a=length, mass=m, com=(-length / 2, 0, 0),
+                   inertia=sp.diag(0, m * length**2 / 12, m * length**2 / 12))
+            for length, m in ((l1, m1), (l2, m2))]
     eom = derive_dynamics(dh_chain(rods, gravity=(0, -g0, 0)))
     k = dynamic_coefficients(eom)
     a1, a2, a3 = k.symbols[:3]
