@@ -136,6 +136,22 @@ NOTEBOOKS: dict[str, list[tuple[str, str]]] = {
                  "slow = armkit.solve(spec.with_values({\"observer.gain\": 10}))\n"
                  "result.results[\"detected_at\"], slow.results[\"detected_at\"]"),
     ],
+    "identification": [
+        ("md", "# Identifying the dynamic coefficients of a 2R arm\n\nWhich combinations of "
+               "the link parameters the torques can reveal (base parameters, found "
+               "symbolically), an excitation that makes them well conditioned, the "
+               "least-squares estimate with 95 % intervals, and a validation motion. Then "
+               "noisier torque sensors."),
+        ("code", "import armkit\nresult = armkit.solve(\"model-based/identification-2r\")\n"
+                 "result"),
+        ("md", "## Noisier sensors\n\nWith the torque noise five times larger (1 N m "
+               "instead of 0.2 N m) the estimate's relative error grows five times too (the same "
+               "seeded draw, scaled: least squares is linear in the torques):"),
+        ("code", "spec = armkit.load_spec(\"model-based/identification-2r\")\n"
+                 "noisy = armkit.solve(spec.with_values({\"noise.torque_std\": 1.0}))\n"
+                 "result.results[\"relative_error_norm\"], "
+                 "noisy.results[\"relative_error_norm\"]"),
+    ],
     "urdf_tracking": [
         ("md", "# From a URDF to a tracking simulation\n\nThe UR5 shipped with armkit "
                "(`robots/ur5`, from example-robot-data): its dynamics read from the URDF, "

@@ -19,7 +19,7 @@ def test_the_tutorials_are_there():
     names = {p.stem for p in NOTEBOOKS}
     assert {"dynamics", "cartesian_inertia", "constrained_dynamics", "tracking",
             "visual_servoing", "obstacle_avoidance", "redundancy", "regulation",
-            "collision_detection", "urdf_tracking"} <= names
+            "collision_detection", "identification", "urdf_tracking"} <= names
 
 
 def test_committed_notebooks_carry_no_outputs():
