@@ -136,6 +136,21 @@ class ParametricModel:
                                f["M"], f["c"], f["g"], f["S"],
                                _fused([M, c, g, S], [q, dq, theta], fixed))
 
+    @staticmethod
+    def fixed(M: Callable, c: Callable, g: Callable, S: Callable, n: int) -> "ParametricModel":
+        """Wrap numeric ``M(q), c(q, dq), g(q), S(q, dq)`` as a model with no parameter.
+
+        For a numeric model (every link given by numbers): ``theta`` is empty and the
+        functions (batched, ``c`` and ``g`` of shape ``batch + (n,)``) ignore the values.
+        """
+        def all_terms(q, dq, _theta) -> list[np.ndarray]:
+            return [M(q), c(q, dq), g(q), S(q, dq)]
+
+        return ParametricModel((), np.zeros(0), n, lambda q, _t: M(q),
+                               lambda q, dq, _t: c(q, dq)[..., None],
+                               lambda q, _t: g(q)[..., None], lambda q, dq, _t: S(q, dq),
+                               all_terms)
+
     def bind(self, values: np.ndarray | None = None) -> "BoundModel":
         """Return the model at parameter values (shape ``(p,)`` or ``batch + (p,)``).
 

@@ -15,6 +15,11 @@ from armkit.symbolic.latex import equation, latex, number_tex
 
 def identity_finding(general: GeneralDifference) -> str:
     """Whether the general Δu formula equals the two laws' difference written out."""
+    if general.method.startswith("numeric, at t*"):  # a numeric model: see .numeric
+        return ("Δu = (M − I)(K_D ė + K_P e) − S(q, q̇) ė "
+                + ("equals" if general.identity else "DIFFERS from")
+                + " u_FBL − u_GLB at t*, both laws computed numerically from the compiled "
+                "model (a numeric model is not written out symbolically).")
     return ("Δu = (M − I)(K_D ė + K_P e) − S(q, q̇) ė "
             + ("equals" if general.identity else "DIFFERS from")
             + f" u_FBL − u_GLB written out in full ({general.method} check).")

@@ -57,12 +57,16 @@ class _Setup:
 
 
 def run_simulation(inputs: TrackingInputs, context: SolveContext, eom: EquationsOfMotion,
-                   plant: NumericDynamics) -> SimulationReport:
-    """Simulate every law of ``[simulate]`` on ``plant`` (the compiled true model)."""
+                   plant: NumericDynamics, family: ControllerFamily | None = None
+                   ) -> SimulationReport:
+    """Simulate every law of ``[simulate]`` on ``plant`` (the compiled true model).
+
+    ``family`` is the controllers' model (default: :func:`controller_family` of ``eom``).
+    """
     if inputs.simulate is None:
         return SimulationReport({}, ())
     sim = inputs.simulate
-    setup = _setup(inputs, sim, context, eom)
+    setup = _setup(inputs, sim, context, eom, family)
     steps = max(1, int(round(setup.T / setup.dt)))
     task = context.task(f"{context.problem_id}: tracking simulation", 100)
     try:
@@ -92,19 +96,24 @@ def _animations(robot: Robot, runs: Sequence[TrackingRun]) -> tuple[Animation, .
 
 
 def _setup(inputs: TrackingInputs, sim: SimulationSettings, context: SolveContext,
-           eom: EquationsOfMotion) -> _Setup:
+           eom: EquationsOfMotion, family: ControllerFamily | None) -> _Setup:
     """Build the controllers' model, the perturbation and one case per law and model."""
     T, dt = sim.T, sim.dt
     if context.quick:
         T, dt = min(T, QUICK_T), max(dt, min(2 * dt, 0.005))
-    try:
-        family = controller_family(eom)
-    except MissingValueError as exc:
-        raise inputs.spec.error(("simulate",), str(exc)) from None
+    if family is None:
+        try:
+            family = controller_family(eom)
+        except MissingValueError as exc:
+            raise inputs.spec.error(("simulate",), str(exc)) from None
     controller, findings = family.model, []
     if family.inputs == "link parameters":
         findings.append("Perturbations are applied to the link parameters (the dynamic "
                         "coefficients are not available for this model).")
+    elif not controller.theta:
+        findings.append("The model is numeric: the controllers' model has no parameter to "
+                        "perturb, so every law runs with the exact model only ([simulate] "
+                        "perturbation is not used).")
     try:
         factors = perturbation_factors(sim.perturbation, len(controller.theta))
     except ValueError as exc:  # its length is known only now, from the derivation

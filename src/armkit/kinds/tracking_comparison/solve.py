@@ -34,11 +34,18 @@ from armkit.kinds.tracking_comparison.findings import (
     larger_findings,
 )
 from armkit.kinds.tracking_comparison.inputs import NAME, TrackingInputs
+from armkit.kinds.tracking_comparison.numeric import (
+    compiled_plant,
+    is_numeric,
+    numeric_difference,
+    numeric_family,
+    numeric_law_model,
+)
 from armkit.kinds.tracking_comparison.references import Computed, compare_references
 from armkit.kinds.tracking_comparison.simulation import SimulationReport, run_simulation
 from armkit.kinds.tracking_comparison.steps import derivation_steps
 from armkit.model import derive_dynamics
-from armkit.numeric.evaluate import numeric_dynamics
+from armkit.numeric.evaluate import NumericDynamics, numeric_dynamics
 from armkit.results import ProblemResult, Reference
 
 __all__ = ["solve"]
@@ -48,22 +55,34 @@ def solve(inputs: TrackingInputs, context: SolveContext) -> ProblemResult:
     """Compare the laws symbolically, at ``[evaluate]``, and in simulation."""
     # compute
     eom = derive_dynamics(inputs.robot)
-    model = law_model(eom)
     Kp, Kd = exact_gains(inputs.gains)
-    general = general_difference(eom, model, Kp, Kd)
-    values, coefficient_values = parameter_values(eom)
+    simulate = inputs.simulate is not None
+    family = None
+    if is_numeric(eom):  # a chain of numbers only: the compiled dynamics (see .numeric)
+        plant: NumericDynamics | None = compiled_plant(eom)
+        assert plant is not None
+        model = numeric_law_model(eom, plant, inputs.trajectory, inputs.at)
+        family = numeric_family(plant, inputs.simulate.laws if inputs.simulate else ())
+        values: dict[sp.Symbol, float] = dict(inputs.robot.params)
+        coefficient_values: dict[sp.Symbol, float] = {}
+    else:
+        model = law_model(eom)
+        values, coefficient_values = parameter_values(eom)
+    general = None if family is not None else general_difference(eom, model, Kp, Kd)
     instant = evaluate_instant(inputs.robot, model, inputs.trajectory, inputs.at, Kp, Kd, values)
     larger = larger_torques(instant)
     numeric = instant.numeric
-    simulate = inputs.simulate is not None
-    plant = numeric_dynamics(eom) if numeric is not None or simulate else None
+    if family is None:
+        plant = numeric_dynamics(eom) if numeric is not None or simulate else None
     check = (cross_check(plant, inputs.gains, instant, numeric)
              if plant is not None and numeric is not None else None)
+    if general is None:
+        general = numeric_difference(inputs.robot.n, Kp, Kd, check is not None and check[1])
     flips = (break_even(instant.conditions, values)
              if numeric is not None and model.symbols else None)
     references = compare_references(inputs.stated,
                                     Computed(inputs.robot, instant, larger, values))
-    simulation = (run_simulation(inputs, context, eom, plant)
+    simulation = (run_simulation(inputs, context, eom, plant, family)
                   if plant is not None and simulate else SimulationReport({}, ()))
     # record
     results = {**_results(general, instant, larger, coefficient_values, flips),
