@@ -248,12 +248,33 @@ def _task(spec: Spec, robot: Robot, row: Table, index: int) -> TaskSpec:
                     IM(velocity), index)
 
 
+def _link_names(robot: Robot) -> list[str]:
+    """The named links of a chain robot (a URDF's moving links), base to tip."""
+    return [body.name for body in robot.chain_bodies if body.name]
+
+
+def link_origin(robot: Robot, name: str) -> tuple[sp.Matrix, int] | None:
+    """Return the origin of the link ``name`` of a chain robot and its body index.
+
+    A URDF's moving link is the body its joint moves: its frame is that body's frame
+    ``T_0^i`` (``robot.frames[i + 1]``), so its origin is that frame's translation. ``None``
+    when no body has that name (links folded into a body are not located).
+    """
+    for index, body in enumerate(robot.chain_bodies):
+        if body.name == name:
+            return sp.Matrix(robot.frames[index + 1][:3, 3]), index
+    return None
+
+
 def _point(robot: Robot, row: Table) -> tuple[str, sp.Matrix, int]:
     """Return the point's label, its position (3, 1) in q and the body it moves with."""
     raw = row.raw("point", "tip")
     if isinstance(raw, str):
+        link = link_origin(robot, raw) if raw not in robot.points else None
+        if link is not None:
+            return f"link {raw} origin", link[0], link[1]
         if raw not in robot.points:
-            names = ", ".join(robot.points)
+            names = ", ".join([*robot.points, *_link_names(robot)])
             raise row.error("point", f"{row.where('point')}: no point {raw!r} on this robot "
                             f"(expected one of: {names}, or [link, distance] on a planar "
                             "chain)")
