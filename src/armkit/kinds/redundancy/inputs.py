@@ -3,9 +3,10 @@
 Sections (``docs/redundancy.md``, ``docs/spec-format.md``):
 
 ``[[tasks]]`` (priority order, first = highest)
-    ``name``, ``point`` (``"tip"``, a named point such as ``"joint3"``, or ``[link,
-    distance]`` along a link of a planar chain), ``components`` (any of ``x``, ``y``, ``z``,
-    ``angle``), ``velocity`` (expressions in ``t``, one per component).
+    ``name``, ``point`` (``"tip"``, a named point such as ``"joint3"``, a URDF link name
+    (its frame origin), or ``[link, distance]`` along a link of a planar chain),
+    ``components`` (any of ``x``, ``y``, ``z``, ``angle``), ``velocity`` (expressions in
+    ``t``, one per component).
 ``[limits]``
     ``dq_max`` (and optionally ``dq_min``, default ``-dq_max``), ``q_min``, ``q_max``.
 ``[evaluate]``
@@ -249,7 +250,7 @@ def _task(spec: Spec, robot: Robot, row: Table, index: int) -> TaskSpec:
 
 
 def _link_names(robot: Robot) -> list[str]:
-    """The named links of a chain robot (a URDF's moving links), base to tip."""
+    """Return the named links of a chain robot (a URDF's moving links), base to tip."""
     return [body.name for body in robot.chain_bodies if body.name]
 
 

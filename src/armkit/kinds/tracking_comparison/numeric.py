@@ -1,6 +1,6 @@
 r"""The ``tracking-comparison`` kind on a numeric model (a spatial arm with numbers only).
 
-A chain given by numbers alone (the Puma 560, a URDF robot) has no symbol to write Δu or the
+A spatial chain given by numbers alone (the Puma 560, a URDF robot) has no symbol to write Δu or the
 dynamic coefficients in, and its M, c, g, S printed in full are thousands of operations: the
 comparison is then made with the compiled dynamics (:func:`armkit.numeric.evaluate.
 compile_dynamics`), Δu in the entries of M and S, the model terms evaluated at t*, and the
@@ -31,8 +31,12 @@ NUMERIC_FINDING = (
 
 
 def is_numeric(eom: EquationsOfMotion) -> bool:
-    """Whether the model has no symbolic parameter (every link given by numbers)."""
-    return not eom.robot.parameters
+    """Whether the model is a spatial chain with no symbolic parameter (numbers only).
+
+    A planar numeric arm keeps the symbolic route (its M, c, g, S are short enough to show
+    and to check in full).
+    """
+    return not eom.robot.parameters and not eom.robot.planar
 
 
 def compiled_plant(eom: EquationsOfMotion) -> NumericDynamics:
