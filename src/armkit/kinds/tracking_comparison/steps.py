@@ -57,6 +57,10 @@ def _reference_steps(trajectory: JointTrajectory, inst: Instant) -> list[Step]:
 def _model_step(inst: Instant, values: Mapping[sp.Symbol, float],
                 arm: HumanArm | None) -> Step:
     model = inst.model
+    if not model.symbols and not sp.Matrix(model.M).free_symbols:  # the numeric route
+        return Step("Dynamic model", "The model is numeric (every link given by numbers): "
+                    "M, c, g and S are evaluated at t* from the compiled dynamics (rotors "
+                    "and joint friction included), in the next step.")
     equations = [rf"M(q) = {latex(model.M)}", rf"c(q, \dot q) = {latex(model.c)}",
                  rf"g(q) = {latex(model.g)}"]
     if model.symbols:
