@@ -106,6 +106,8 @@ def test_a_numeric_spatial_arm_takes_the_numeric_route(tmp_path):
     assert any("no parameter to perturb" in f for f in findings)
     assert any(f.startswith("Δu = (M − I)") and "equals u_FBL − u_GLB at t*" in f
                for f in findings)
+    assert any(f.startswith("Check: both laws evaluated numerically from the compiled")
+               for f in findings)
     results = result.results
     assert results["delta_u_direct_check"] is True and "coefficients" not in results
     assert set(results["simulation"]) == {"fbl.true", "glb.true", "pd-gravity.true"}

@@ -32,8 +32,15 @@ def instant_findings(instant: Instant) -> list[str]:
     return []
 
 
-def cross_check_finding(gap: float, ok: bool) -> str:
-    """State the independent route: both laws numerically on the link-parameter model."""
+def cross_check_finding(gap: float, ok: bool, numeric: bool = False) -> str:
+    """State the independent route: both laws numerically on the link-parameter model.
+
+    ``numeric``: the model is numeric, both forms use the compiled terms at t*.
+    """
+    if numeric:
+        return (f"Check: both laws evaluated numerically from the compiled M, c, g, S "
+                f"{'agree' if ok else 'DISAGREE'} with the torques written out at t* "
+                f"(largest difference {gap:.2e} N m).")
     return (f"Independent route: both laws evaluated numerically on the "
             f"link-parameter model {'agree' if ok else 'DISAGREE'} with the "
             f"dynamic-coefficient form (largest difference {gap:.2e} N m).")

@@ -88,7 +88,8 @@ def solve(inputs: TrackingInputs, context: SolveContext) -> ProblemResult:
     results = {**_results(general, instant, larger, coefficient_values, flips),
                **simulation.results}
     findings = [*model.findings, identity_finding(general), *instant_findings(instant),
-                *([cross_check_finding(*check)] if check is not None else []),
+                *([cross_check_finding(*check, numeric=family is not None)]
+                  if check is not None else []),
                 *larger_findings(instant, larger, values),
                 *(break_even_findings(flips, values) if flips is not None else []),
                 *(("Agrees: " if ref.agrees else "Disagrees: ") + ref.detail
