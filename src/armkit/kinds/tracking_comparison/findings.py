@@ -15,6 +15,11 @@ from armkit.symbolic.latex import equation, latex, number_tex
 
 def identity_finding(general: GeneralDifference) -> str:
     """Whether the general Δu formula equals the two laws' difference written out."""
+    if general.method.startswith("numeric, at t*"):  # a numeric model: see .numeric
+        return ("Δu = (M − I)(K_D ė + K_P e) − S(q, q̇) ė "
+                + ("equals" if general.identity else "DIFFERS from")
+                + " u_FBL − u_GLB at t*, both laws computed numerically from the compiled "
+                "model (a numeric model is not written out symbolically).")
     return ("Δu = (M − I)(K_D ė + K_P e) − S(q, q̇) ė "
             + ("equals" if general.identity else "DIFFERS from")
             + f" u_FBL − u_GLB written out in full ({general.method} check).")
@@ -27,8 +32,15 @@ def instant_findings(instant: Instant) -> list[str]:
     return []
 
 
-def cross_check_finding(gap: float, ok: bool) -> str:
-    """State the independent route: both laws numerically on the link-parameter model."""
+def cross_check_finding(gap: float, ok: bool, numeric: bool = False) -> str:
+    """State the independent route: both laws numerically on the link-parameter model.
+
+    ``numeric``: the model is numeric, both forms use the compiled terms at t*.
+    """
+    if numeric:
+        return (f"Check: both laws evaluated numerically from the compiled M, c, g, S "
+                f"{'agree' if ok else 'DISAGREE'} with the torques written out at t* "
+                f"(largest difference {gap:.2e} N m).")
     return (f"Independent route: both laws evaluated numerically on the "
             f"link-parameter model {'agree' if ok else 'DISAGREE'} with the "
             f"dynamic-coefficient form (largest difference {gap:.2e} N m).")
