@@ -220,10 +220,9 @@ def time_budget(seconds: float | None) -> Iterator[None]:
     """
     usable = (seconds is not None and hasattr(signal, "setitimer")
               and threading.current_thread() is threading.main_thread())
-    if not usable:
+    if not usable or seconds is None:
         yield
         return
-    assert seconds is not None
     outer, interval = signal.getitimer(signal.ITIMER_REAL)
     if outer and outer <= seconds:
         yield

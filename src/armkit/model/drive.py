@@ -40,6 +40,7 @@ from typing import Mapping, Sequence
 import sympy as sp
 
 from armkit.errors import PhysicalValueError
+from armkit.model.symbols import as_expr
 from armkit.symbolic.types import IM
 
 ZERO = sp.Integer(0)
@@ -145,7 +146,7 @@ class DriveTrain:
             for value in (joint.motor_inertia, joint.gear_ratio, joint.viscous, joint.coulomb,
                           joint.coulomb_negative):
                 if value is not None:
-                    found |= sp.sympify(value).free_symbols
+                    found |= as_expr(value).free_symbols
         return found
 
     def key(self) -> str:
@@ -165,7 +166,7 @@ def check_drive(joint: JointDrive, params: Mapping[sp.Symbol, float], where: str
                               ("coulomb (for dq < 0)", joint.coulomb_negative, -1)):
         if value is None:
             continue
-        number = sp.sympify(value).subs(dict(params)) if params else sp.sympify(value)
+        number = as_expr(value).subs(dict(params)) if params else as_expr(value)
         if number.free_symbols:
             continue
         if sign * float(number) < 0:

@@ -232,7 +232,7 @@ def check_nonnegative(value: sp.Expr, params: Mapping, where: str) -> None:
     """
     number = _numeric_value(value, params)
     if number is not None and -1e-12 < number < 0:  # an exact 0 that rounding made -1e-125?
-        exact = sp.N(sp.sympify(value).subs(dict(params)), 60)
+        exact = sp.N(as_expr(value).subs(dict(params)), 60)
         if exact.is_number and abs(exact) < sp.Float("1e-45"):
             return
     if number is not None and number < 0:

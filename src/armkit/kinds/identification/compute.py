@@ -42,6 +42,7 @@ from armkit.model.regressor import (
     from_coefficients,
     joined,
 )
+from armkit.model.symbols import as_expr
 from armkit.numeric.arrays import frozen
 from armkit.numeric.evaluate import numeric_function
 
@@ -104,7 +105,7 @@ def friction_of(eom: EquationsOfMotion) -> sp.MatrixBase | None:
 
 def _values(expressions, robot: Robot) -> np.ndarray:
     values = dict(robot.params)
-    return np.array([float(sp.sympify(e).subs(values)) for e in expressions], dtype=float)
+    return np.array([float(as_expr(e).subs(values)) for e in expressions], dtype=float)
 
 
 def _kernel(matrix: sp.MatrixBase, args, robot: Robot, what: str) -> Kernel:

@@ -112,7 +112,7 @@ def _is_zero(expr: sp.Expr, points: list[tuple[dict, np.ndarray]]) -> bool:
     if not points:
         return False
     for values, _ in points:
-        value = complex(sp.sympify(expr).subs(values).evalf())
+        value = complex(expr.subs(values).evalf())
         if abs(value) > ZERO_RTOL * max(1.0, max(abs(v) for v in values.values())):
             return False
     return True

@@ -58,11 +58,12 @@ def solve(inputs: TrackingInputs, context: SolveContext) -> ProblemResult:
     Kp, Kd = exact_gains(inputs.gains)
     simulate = inputs.simulate is not None
     family = None
+    plant: NumericDynamics | None = None
     if is_numeric(eom):  # a chain of numbers only: the compiled dynamics (see .numeric)
-        plant: NumericDynamics | None = compiled_plant(eom)
-        assert plant is not None
-        model = numeric_law_model(eom, plant, inputs.trajectory, inputs.at)
-        family = numeric_family(plant, inputs.simulate.laws if inputs.simulate else ())
+        compiled = compiled_plant(eom)
+        plant = compiled
+        model = numeric_law_model(eom, compiled, inputs.trajectory, inputs.at)
+        family = numeric_family(compiled, inputs.simulate.laws if inputs.simulate else ())
         values: dict[sp.Symbol, float] = dict(inputs.robot.params)
         coefficient_values: dict[sp.Symbol, float] = {}
     else:
