@@ -32,6 +32,7 @@ import numpy as np
 import sympy as sp
 
 from armkit.model.equations import EquationsOfMotion
+from armkit.model.symbols import as_expr
 from armkit.numeric.compile import substitute
 from armkit.numeric.evaluate import numeric_function
 from armkit.symbolic.types import IM
@@ -111,7 +112,7 @@ class Regulation:
         if self.law == "pd":
             return sp.Integer(0)
         if self.law == "pd-gravity":
-            return sp.sympify(self._model_numeric(self.model.potential))
+            return as_expr(self._model_numeric(self.model.potential))
         return (self.compensation.T * sp.Matrix(self.q))[0, 0]
 
     @cached_property
@@ -128,7 +129,7 @@ class Regulation:
     def potential(self) -> sp.Expr:
         r""":math:`W(q) = \tfrac12 e^T K_P e + U(q) - \hat\Gamma(q)`, numbers substituted."""
         e = self.error
-        U = sp.sympify(self._numeric(self.eom.potential))
+        U = as_expr(self._numeric(self.eom.potential))
         return sp.Rational(1, 2) * (e.T * sp.Matrix(self.Kp) * e)[0, 0] + U \
             - self.compensation_potential
 

@@ -30,6 +30,7 @@ import sympy as sp
 
 from armkit.model.regressor import BaseParameters, Method, numeric_relations
 from armkit.model.robot import Robot
+from armkit.model.symbols import as_expr
 from armkit.symbolic.types import IM
 
 
@@ -105,7 +106,7 @@ def _unknown_forms(base: BaseParameters, known: set[sp.Symbol]) -> list[sp.Expr]
     columns = base.columns
     forms = {}
     for theta, definition in zip(columns.symbols, columns.definitions, strict=True):
-        expr = sp.sympify(definition)
+        expr = as_expr(definition)
         forms[theta] = expr if expr.free_symbols - known else theta
     return [sp.expand(c.xreplace(forms)) for c in base.combinations]
 

@@ -23,6 +23,7 @@ import sympy as sp
 from armkit.errors import ModelError
 from armkit.model.compact import Fourier, exact_float
 from armkit.model.equations import EquationsOfMotion, SkewCheck
+from armkit.model.symbols import as_expr
 
 Mat = list[list[Fourier]]
 Vec = list[Fourier]
@@ -47,7 +48,7 @@ class ClosedFormTooLarge(ModelError):
 
 
 def _number(value, robot, what: str) -> float:
-    number = robot.numeric(sp.sympify(value))
+    number = robot.numeric(as_expr(value))
     try:
         return float(number)
     except TypeError:

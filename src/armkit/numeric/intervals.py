@@ -27,6 +27,7 @@ import numpy as np
 import sympy as sp
 
 from armkit.errors import ModelError
+from armkit.model.symbols import as_expr
 
 Bounds = tuple[np.ndarray, np.ndarray]
 WIDEN = 8 * np.finfo(float).eps
@@ -171,7 +172,7 @@ def interval_function(expressions: Sequence[sp.Expr], variables: Sequence[sp.Sym
         When an expression holds another symbol or a function without interval extension.
     """
     variables = tuple(variables)
-    exprs = [sp.sympify(e) for e in expressions]
+    exprs = [as_expr(e) for e in expressions]
     extra = set().union(*(e.free_symbols for e in exprs)) - set(variables)
     if extra:
         raise ModelError("interval enclosure needs numbers for "
