@@ -14,18 +14,26 @@ from typing import Any, Callable
 
 Renderer = Callable[[Any], str]
 
-_RENDERERS: dict[tuple[type, str], Renderer] = {}
+_RENDERERS: dict[tuple[str, str], Renderer] = {}
 
 
-def register(cls: type, mime: str, renderer: Renderer) -> None:
-    """Make ``renderer(obj)`` the ``mime`` form (``"text/html"`` or ``"text/latex"``) of ``cls``."""
-    _RENDERERS[(cls, mime)] = renderer
+def _name(cls: type) -> str:
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
+def register(cls: type | str, mime: str, renderer: Renderer) -> None:
+    """Make ``renderer(obj)`` the ``mime`` form (``"text/html"`` or ``"text/latex"``) of ``cls``.
+
+    ``cls`` may be given by its dotted name (``"armkit.sim.avoidance.sweep.SweepReport"``), so
+    registering a renderer does not import the module that defines the type.
+    """
+    _RENDERERS[(cls if isinstance(cls, str) else _name(cls), mime)] = renderer
 
 
 def render(obj: Any, mime: str) -> str | None:
     """Return the ``mime`` form of ``obj`` from the renderer of its nearest registered type."""
     for cls in type(obj).__mro__:
-        renderer = _RENDERERS.get((cls, mime))
+        renderer = _RENDERERS.get((_name(cls), mime))
         if renderer is not None:
             return renderer(obj)
     return None

@@ -28,7 +28,6 @@ from armkit.notebook.animation import Player, animation_html, gif_html, write_gi
 from armkit.numeric.compile import CompiledFunction
 from armkit.numeric.evaluate import CompiledDynamics
 from armkit.results import Animation, ProblemResult
-from armkit.sim.avoidance.sweep import SweepReport
 
 
 class Drawing(RichDisplay):
@@ -85,7 +84,8 @@ def register_all() -> None:
     register(CompiledFunction, html, render.compiled_function_html)
     register(Robot, html, render.robot_html)
     register(CartesianInertia, html, render.cartesian_inertia_html)
-    register(SweepReport, html, render.sweep_html)
+    # by name: the sweep machinery (numba kernels, SciPy) loads only when a sweep is run
+    register("armkit.sim.avoidance.sweep.SweepReport", html, render.sweep_html)
     register(Animation, html, animation_html)
     register(Drawing, html, lambda d: render.robot_html(d.robot, d.q, d.params))
     register(Gif, html, lambda g: gif_html(g.animation))

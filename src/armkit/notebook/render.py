@@ -28,7 +28,6 @@ from armkit.report.html import problem_html
 from armkit.report.mathml import to_mathml
 from armkit.report.values import value_html
 from armkit.results import Animation, ProblemResult
-from armkit.sim.avoidance.sweep import SweepReport
 from armkit.symbolic.budgets import LATEX_EXPORT
 from armkit.symbolic.latex import latex
 
@@ -223,8 +222,11 @@ def cartesian_inertia_html(inertia: CartesianInertia) -> str:
                 + "".join(parts))
 
 
-def sweep_html(report: SweepReport) -> str:
-    """Return a sweep's summary: one row per controller."""
+def sweep_html(report: Any) -> str:
+    """Return a sweep's summary: one row per controller.
+
+    ``report`` is a :class:`~armkit.sim.avoidance.sweep.SweepReport` (registered by name).
+    """
     names = sorted({key for row in report.summary.values() for key in row})
     head = "".join(f"<th>{_esc(n.replace('_', ' '))}</th>" for n in names)
     rows = "".join(
