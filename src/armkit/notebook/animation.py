@@ -21,17 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from armkit.report.figures import pyplot
 from armkit.results import Animation, Layer
-
-
-def pyplot() -> Any:
-    """Return ``matplotlib.pyplot`` on the ``Agg`` backend (no window)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _limits(animation: Animation) -> tuple[tuple[float, float], tuple[float, float]]:

@@ -24,6 +24,7 @@ from armkit.notebook.style import wrap
 from armkit.numeric.compile import CompiledFunction
 from armkit.numeric.evaluate import CompiledDynamics, numeric_function
 from armkit.numeric.points import chain_points
+from armkit.report.figures import pyplot
 from armkit.report.html import problem_html
 from armkit.report.mathml import to_mathml
 from armkit.report.values import value_html
@@ -138,8 +139,6 @@ def compiled_function_html(f: CompiledFunction) -> str:
 
 
 def _robot_svg(robot: Robot, q: np.ndarray, params: Mapping[sp.Symbol, float] | None) -> str:
-    from armkit.notebook.animation import pyplot
-
     plt = pyplot()
     points = chain_points(robot, params)(q)
     fig = plt.figure(figsize=(4.6, 3.8))

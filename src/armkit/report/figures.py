@@ -24,6 +24,16 @@ MEDIA_TYPES = {
 }
 
 
+def pyplot() -> Any:
+    """Return ``matplotlib.pyplot`` on the ``Agg`` backend (no window, files only)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def figure_file(figure: Figure, directory: Path) -> Path | None:
     """Return the figure's file inside ``directory``, or ``None`` when it is not there.
 

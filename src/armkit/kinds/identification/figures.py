@@ -12,17 +12,8 @@ import numpy as np
 
 from armkit.kinds import SolveContext
 from armkit.kinds.identification.compute import Identification
+from armkit.report.figures import pyplot
 from armkit.results import Figure
-
-
-def _pyplot() -> Any:
-    """Return ``matplotlib.pyplot`` on the ``Agg`` backend (no window, files only)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _save(plt: Any, fig: Any, context: SolveContext, name: str) -> str:
@@ -34,7 +25,7 @@ def _save(plt: Any, fig: Any, context: SolveContext, name: str) -> str:
 
 def estimate_figure(result: Identification, context: SolveContext) -> Figure:
     """Plot the true and estimated base parameters (CI as error bars), and the error in σ."""
-    plt = _pyplot()
+    plt = pyplot()
     estimate, truth = result.estimate, result.model.beta_true
     names = [str(s) for s in result.model.identified.symbols]
     x = np.arange(len(names))
@@ -70,7 +61,7 @@ def estimate_figure(result: Identification, context: SolveContext) -> Figure:
 
 def excitation_figure(result: Identification, context: SolveContext) -> Figure:
     """Plot the excitation motion: joint positions and velocities over time."""
-    plt = _pyplot()
+    plt = pyplot()
     s = result.excitation.samples
     fig, (ax_q, ax_dq) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     limits = result.limits
@@ -94,7 +85,7 @@ def excitation_figure(result: Identification, context: SolveContext) -> Figure:
 
 def validation_figure(result: Identification, context: SolveContext) -> Figure:
     """Plot the predicted against the measured validation torques, and the prediction error."""
-    plt = _pyplot()
+    plt = pyplot()
     v = result.validation
     n = v.tau.shape[1]
     fig, axes = plt.subplots(n, 2, figsize=(11, 2.0 * n + 1), sharex=True, squeeze=False,

@@ -6,29 +6,20 @@ against the coefficient whose break-even value is closest to its given value.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 import sympy as sp
 
 from armkit.kinds import SolveContext
 from armkit.kinds.tracking_comparison.analysis import Instant
+from armkit.report.figures import pyplot
 from armkit.results import Figure
 from armkit.sim.tracking import TrackingRun
 
 COLORS = {"fbl": "tab:blue", "glb": "tab:red", "slotine-li": "tab:green",
           "pd-gravity": "tab:purple"}
 """Line colour of each law."""
-
-
-def _pyplot() -> Any:
-    """Return ``matplotlib.pyplot`` on the ``Agg`` backend (no window, files only)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _style(run: TrackingRun) -> str:
@@ -41,7 +32,7 @@ def tracking_figures(runs: Sequence[TrackingRun], context: SolveContext) -> list
 
 
 def _norms_figure(runs: Sequence[TrackingRun], context: SolveContext) -> Figure:
-    plt = _pyplot()
+    plt = pyplot()
     name = f"{context.problem_id}_tracking_norms.svg"
     fig, (ax_e, ax_u) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     for run in runs:
@@ -65,7 +56,7 @@ def _norms_figure(runs: Sequence[TrackingRun], context: SolveContext) -> Figure:
 
 
 def _joints_figure(runs: Sequence[TrackingRun], context: SolveContext) -> Figure:
-    plt = _pyplot()
+    plt = pyplot()
     name = f"{context.problem_id}_tracking_joints.svg"
     n = runs[0].e.shape[1]
     fig, axes = plt.subplots(n, 2, figsize=(9, 2.2 * n + 1), sharex=True, squeeze=False)
@@ -114,7 +105,7 @@ def sensitivity_figure(inst: Instant, values: Mapping[sp.Symbol, float],
     closest = _closest_flip(values, flips)
     if closest is None:
         return []
-    plt = _pyplot()
+    plt = pyplot()
     name, value, roots = closest
     a = sp.Symbol(name, real=True)
     others = {k: v for k, v in values.items() if k != a}
