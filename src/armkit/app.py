@@ -541,14 +541,17 @@ def solve_command(names: Sequence[str], output: str = "armkit-out", quick: bool 
 
 def list_command() -> int:
     """``armkit list``: the built-in problem sets and their problems."""
-    for set_name, paths in builtin_sets().items():
+    sets = builtin_sets()
+    width = max((len(f"{s}/{p.stem}") for s, paths in sets.items() for p in paths), default=0)
+    for set_name, paths in sets.items():
         print(set_name)
         for path in paths:
+            name = f"{set_name}/{path.stem}"
             try:
-                spec = load_spec(f"{set_name}/{path.stem}")
-                print(f"  {set_name}/{path.stem:6s} {spec.kind:22s} {spec.title}")
+                spec = load_spec(name)
+                print(f"  {name:{width}s}  {spec.kind:22s} {spec.title}")
             except SpecError as exc:
-                print(f"  {set_name}/{path.stem:6s} (invalid: {exc.located()})")
+                print(f"  {name:{width}s}  (invalid: {exc.located()})")
     return EXIT_OK
 
 
