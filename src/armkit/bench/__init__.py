@@ -18,8 +18,8 @@ import traceback
 from pathlib import Path
 from typing import Literal
 
-MODULES = ("armkit.bench.dynamics", "armkit.bench.urdf", "armkit.bench.episodes",
-           "armkit.bench.redundancy")
+MODULES = ("armkit.bench.dynamics", "armkit.bench.urdf", "armkit.bench.symbolic",
+           "armkit.bench.episodes", "armkit.bench.redundancy")
 """The benchmark modules, in run order."""
 
 KEYS = ("name", "anchor", "ours_s", "anchor_s", "speedup", "detail")

@@ -105,7 +105,8 @@ def _has(module: str) -> bool:
     return importlib.util.find_spec(module) is not None
 
 
-def _fresh_sympy() -> None:
+def fresh_sympy() -> None:
+    """Clear SymPy's cache and armkit's factoring caches (a derivation timed from cold)."""
     from sympy.core.cache import clear_cache
 
     from armkit.symbolic.factor import clear_factor_caches
@@ -120,7 +121,7 @@ def mechanics_anchor(n: int, method: str) -> tuple[float, int]:
     """``sympy.physics.mechanics`` on the planar nR, then ``trigsimp``: (seconds, ops of M)."""
     import sympy.physics.mechanics as me
 
-    _fresh_sympy()
+    fresh_sympy()
     start = time.perf_counter()
     q, u = me.dynamicsymbols(f"q1:{n + 1}"), me.dynamicsymbols(f"u1:{n + 1}")
     N, origin = me.ReferenceFrame("N"), me.Point("O")
@@ -163,8 +164,11 @@ def as_plain_symbols(expr):
     return expr.xreplace({f: sp.Symbol(f.func.__name__, real=True) for f in applied})
 
 
-def _run_limited(function, args, limit: float):
-    """``function(*args)`` in a child process; None when it exceeds ``limit`` seconds."""
+def run_limited(function, args, limit: float):
+    """``function(*args)`` in a child process (spawn); None when it exceeds ``limit`` seconds.
+
+    An exception in the child is raised here.
+    """
     context = multiprocessing.get_context("spawn")
     with context.Pool(1) as pool:
         job = pool.apply_async(function, args)
@@ -186,7 +190,7 @@ def symbolic_planar(quick: bool) -> list[dict]:
         robot = planar_arm(n)
 
         def ours(robot=robot):
-            _fresh_sympy()
+            fresh_sympy()
             return derive_dynamics.__wrapped__(robot)
 
         ours_s = best_of(ours, 3 if n <= 4 else 1)
@@ -194,7 +198,7 @@ def symbolic_planar(quick: bool) -> list[dict]:
         for method in ("Kane", "Lagrange"):
             name = f"symbolic M, c, g: planar {n}R"
             anchor = f"sympy.physics.mechanics {method} + trigsimp"
-            result = _run_limited(mechanics_anchor, (n, method), limit)
+            result = run_limited(mechanics_anchor, (n, method), limit)
             if result is None:
                 rows.append(row(name, anchor, ours_s, limit, f"ops(M): ours {ops}",
                                 lower_bound=True))
@@ -251,7 +255,7 @@ def symbolic_puma(quick: bool) -> list[dict]:
     robot = puma560()
 
     def ours():
-        _fresh_sympy()
+        fresh_sympy()
         return derive_dynamics.__wrapped__(robot)
 
     ours_s = best_of(ours, 1)
