@@ -82,6 +82,8 @@ def _table(rows: list[dict], quick: bool):
     for r in rows:
         if r.get("failed"):
             speedup = "failed"
+        elif r["speedup"] is None and "anchor failed" in (r["detail"] or ""):
+            speedup = "anchor failed"
         elif r["speedup"] is None:
             speedup = "skipped" if r["anchor_s"] is None else "-"
         else:

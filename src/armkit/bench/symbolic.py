@@ -311,10 +311,12 @@ def _checked(label: str, ours: dict, theirs: dict) -> str:
 
 def _run(function, args, limit: float) -> dict | str:
     """Return a side's result, or a sentence saying why there is none."""
+    start = time.perf_counter()
     try:
         result = run_limited(function, args, limit)
     except Exception as exc:  # an anchor that breaks is reported, not fatal
-        return f"failed: {type(exc).__name__}: {exc}"
+        return (f"failed after {time.perf_counter() - start:.0f} s (child process): "
+                f"{type(exc).__name__}: {exc}")
     return f"not finished within {limit:.0f} s" if result is None else result
 
 
