@@ -133,3 +133,13 @@ def test_missing_anchor_or_failed_side_is_a_row_not_a_crash():
     assert record["anchor_s"] is None and "failed: TypeError: boom" in record["detail"]
     record = symbolic._row("x", "anchor", "not finished within 60 s", "failed: x", 60.0)
     assert record["ours_s"] is None and "armkit not finished" in record["detail"]
+
+
+def test_a_missing_anchor_package_gives_a_skipped_row(monkeypatch):
+    ours = {"seconds": 0.25, "ops": {"M": 3}, "nodes": 4, "values": {}}
+    monkeypatch.setattr(symbolic, "_run", lambda function, args, limit: ours)
+    monkeypatch.setattr(symbolic, "_has", lambda module: False)
+    rows = [*symbolic.toolbox_rows(quick=True), *symbolic.skidy_rows(quick=True)]
+    assert len(rows) == 3 and all(r["anchor_s"] is None and r["ours_s"] == 0.25 for r in rows)
+    assert "roboticstoolbox-python is not installed" in rows[0]["detail"]
+    assert "skidy is not installed" in rows[-1]["detail"]

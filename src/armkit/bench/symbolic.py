@@ -125,7 +125,6 @@ def random_states(n: int, count: int = STATES, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-np.pi, np.pi, (count, 3 * n))
 
 
-
 # ------------------------------------------------------------------------------------------
 # the sides, each run in a child process
 # ------------------------------------------------------------------------------------------
@@ -282,8 +281,8 @@ def skidy_side(urdf: str, states: np.ndarray, simplify: bool = False) -> dict:
     ops = {"M": int(sp.count_ops(skd.M)), "g": int(sp.count_ops(skd.Qgrav))}
     flat = [*skd.Q, *skd.M, *skd.Qgrav]
     symbols = set().union(*(e.free_symbols for e in flat))
-    found, nodes = evaluate(flat, state_env(list(skd.q), list(skd.qd), list(skd.q2d), states, {},
-                                       symbols))
+    env = state_env(list(skd.q), list(skd.qd), list(skd.q2d), states, {}, symbols)
+    found, nodes = evaluate(flat, env)
     return dict(seconds=seconds, ops=ops, nodes=nodes, values=split_u_M_g(found, n, len(states)))
 
 
