@@ -18,8 +18,8 @@ import traceback
 from pathlib import Path
 from typing import Literal
 
-MODULES = ("armkit.bench.dynamics", "armkit.bench.urdf", "armkit.bench.episodes",
-           "armkit.bench.redundancy")
+MODULES = ("armkit.bench.dynamics", "armkit.bench.urdf", "armkit.bench.symbolic",
+           "armkit.bench.episodes", "armkit.bench.redundancy")
 """The benchmark modules, in run order."""
 
 KEYS = ("name", "anchor", "ours_s", "anchor_s", "speedup", "detail")
@@ -82,6 +82,8 @@ def _table(rows: list[dict], quick: bool):
     for r in rows:
         if r.get("failed"):
             speedup = "failed"
+        elif r["speedup"] is None and "anchor failed" in (r["detail"] or ""):
+            speedup = "anchor failed"
         elif r["speedup"] is None:
             speedup = "skipped" if r["anchor_s"] is None else "-"
         else:
