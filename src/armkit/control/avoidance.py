@@ -260,11 +260,13 @@ def soft_clearance(links: LinkClearances, smoothing: float) -> tuple[np.ndarray,
 
 
 def solve_small(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve ``A x = b`` for batches of 1x1, 2x2 or 3x3 systems (Cramer's rule).
+    """Solve ``A x = b`` for batches of small systems, elementwise over the batch.
 
-    Elementwise, so a batch of one gives exactly the numbers of a larger batch; falls
-    back to :func:`numpy.linalg.solve` for larger systems. Singular systems give
-    non-finite entries (their candidates are then rejected by the caller).
+    Cramer's rule for 1x1, 2x2 and 3x3, Gaussian elimination with partial pivoting
+    (:func:`_eliminate`) for larger ones (``[[controllers]] constraints`` up to 6 on
+    arms of 4 or more links). Elementwise, so a batch of one gives exactly the numbers of
+    a larger batch. Singular systems give non-finite entries (their candidates are then
+    rejected by the caller), never an exception.
     """
     k = A.shape[-1]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -288,7 +290,32 @@ def solve_small(A: np.ndarray, b: np.ndarray) -> np.ndarray:
                             for i, r in enumerate(rows)]
                 out.append(det3(*replaced) / det)
             return np.stack(out, axis=-1)
-    return np.linalg.solve(A, b[..., None])[..., 0]
+        return _eliminate(A, b)
+
+
+def _eliminate(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Gaussian elimination with partial pivoting on a batch (..., k, k), elementwise.
+
+    Each system picks its own pivot rows (``np.take_along_axis``), so its numbers do not
+    depend on the other systems of the batch. A zero pivot gives non-finite entries.
+    """
+    k = A.shape[-1]
+    M = np.concatenate((A, b[..., None]), axis=-1).astype(float)   # (..., k, k + 1)
+    rows = np.arange(k)
+    for col in range(k):
+        pivot = col + np.argmax(np.abs(M[..., col:, col]), axis=-1)  # (...)
+        order = np.broadcast_to(rows, M.shape[:-1]).copy()
+        order[..., col] = pivot
+        np.put_along_axis(order, pivot[..., None], col, axis=-1)
+        M = np.take_along_axis(M, order[..., None], axis=-2)
+        for r in range(col + 1, k):
+            factor = M[..., r, col] / M[..., col, col]
+            M[..., r, :] = M[..., r, :] - factor[..., None] * M[..., col, :]
+    x = np.zeros(M.shape[:-1])
+    for r in range(k - 1, -1, -1):
+        tail = (M[..., r, r + 1:k] * x[..., r + 1:]).sum(-1) if r + 1 < k else 0.0
+        x[..., r] = (M[..., r, k] - tail) / M[..., r, r]
+    return x
 
 
 def barrier_qp(controller: AvoidanceController, J: np.ndarray, nominal: np.ndarray,

@@ -25,10 +25,12 @@ from armkit.sim.avoidance.scenario import (
     MAX_RAYS,
     MAX_SOLVE_EPISODES,
     SOLVE_WORK_LIMIT,
+    START_RULES,
     ObstacleSpace,
     Scenario,
     Task,
     start_configuration,
+    uniform_bend,
     work_estimate,
 )
 from armkit.spec import COMMON_KEYS, Spec, Table
@@ -37,7 +39,7 @@ from armkit.world.kinematics import chain_points
 from armkit.world.sensor import ProximitySensor
 
 PLANAR_KEYS = ("joint", "length", "com", "mass", "inertia", "angle")
-TASK_KEYS = ("A", "B", "v", "tolerance", "q0", "phi", "elbow")
+TASK_KEYS = ("A", "B", "v", "tolerance", "q0", "phi", "elbow", "start")
 OBSTACLE_KEYS = ("center", "radius", "rho", "bearing")
 SENSOR_KEYS = ("range", "rays", "noise")
 CONTROLLER_KEYS = ("name", "label", "clearance", "epsilon", "alpha", "Kp", "activation",
@@ -113,7 +115,7 @@ def read_scenario(spec: Spec) -> Scenario:
     L = _param_value(spec, "L", lengths[0])
     task_table = spec.table("task")
     task = _read_task(task_table, lengths, L)
-    q0, elbow = _read_start(task_table, lengths, task)
+    q0, elbow, start = _read_start(task_table, lengths, task)
     obstacles = _read_obstacles(spec.table("obstacle"), L)
     sensor = _read_sensor(spec.table("sensor"), L)
     controllers = _read_controllers(spec, L)
@@ -126,7 +128,7 @@ def read_scenario(spec: Spec) -> Scenario:
         stuck_window=timing.stuck_window, stuck_distance=timing.stuck_distance,
         episodes=sizes.episodes, seed=sizes.seed, chunk=sizes.chunk,
         quick_episodes=sizes.quick_episodes, solve_episodes=sizes.solve_episodes,
-        elbow=elbow,
+        elbow=elbow, start=start,
     )
 
 
@@ -237,8 +239,14 @@ def _read_task(table: Table, lengths: tuple[float, ...], L: float) -> Task:
 
 
 def _read_start(table: Table, lengths: tuple[float, ...], task: Task
-                ) -> tuple[tuple[float, ...], str]:
-    """Read the start configuration q0 [rad] at A (given, or from ``phi`` and ``elbow``)."""
+                ) -> tuple[tuple[float, ...], str, str]:
+    """Read the start configuration q0 [rad] at A: given, or by the rule ``start``.
+
+    ``start = "radial"`` (default): the last link at ``phi`` (radial by default), the rest
+    a 2R arm with ``elbow``; ``"uniform"``: every relative angle after the first equal
+    (:func:`~armkit.sim.avoidance.scenario.uniform_bend`), bent to the ``elbow`` side.
+    Returns q0, the elbow and the rule (``"q0"`` when given).
+    """
     A = task.A
     elbow = table.string("elbow", "up", choices=["up", "down"])
     if "q0" in table:
@@ -247,13 +255,23 @@ def _read_start(table: Table, lengths: tuple[float, ...], task: Task
         if np.hypot(*(tip - A)) > 1e-6 * sum(lengths):
             raise table.error("q0", f"[task] q0 puts the end effector at "
                               f"{tip.round(4).tolist()}, not at A = {list(A)}")
-        return tuple(float(v) for v in q0), elbow
+        return tuple(float(v) for v in q0), elbow, "q0"
+    rule = _read_choice(table, "start", START_RULES, "radial")
+    if rule == "uniform":
+        if "phi" in table:
+            raise table.error("phi", "[task] phi is the last link's angle of start = "
+                              "\"radial\"; a uniform bend fixes it (omit phi or q0)")
+        solved = uniform_bend(lengths, np.array(A), elbow)
+        if solved is None:
+            raise table.error("start", f"[task] no uniform bend of the links reaches A = "
+                              f"{list(A)}; give q0")
+        return tuple(float(v) for v in solved), elbow, rule
     phi = table.value("phi", float(np.arctan2(A[1], A[0])))
     solved = start_configuration(lengths, np.array(A), phi, elbow)
     if solved is None:
         raise table.error("phi", f"[task] A = {list(A)} cannot be reached with the last "
                           f"link at phi = {phi:.4g} rad; give another phi or q0")
-    return tuple(float(v) for v in solved), elbow
+    return tuple(float(v) for v in solved), elbow, rule
 
 
 def _read_obstacles(table: Table, L: float) -> ObstacleSpace:

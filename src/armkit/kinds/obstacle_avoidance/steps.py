@@ -72,9 +72,18 @@ def _task_step(scenario: Scenario) -> Step:
         "reconstructed from the statement: a straight path that is reachable everywhere "
         "(away from the stretched-arm singularity) and crosses the annulus where the "
         "obstacle may sit, so that obstacles can lie on it, beyond it or between it and "
-        "the base. The start configuration is the inverse kinematics at $A$ with elbow "
-        f"{scenario.elbow}: $q_0 = {numbers_tex(np.asarray(scenario.q0).reshape(1, -1))}$ "
-        "rad.")
+        f"the base. The start configuration is "
+        f"{_START_TEXT[scenario.start].format(elbow=scenario.elbow)}: "
+        f"$q_0 = {numbers_tex(np.asarray(scenario.q0).reshape(1, -1))}$ rad.")
+
+
+_START_TEXT = {
+    "radial": "the inverse kinematics at $A$ with elbow {elbow}",
+    "uniform": "the inverse kinematics at $A$ with every relative angle after the first "
+               "equal ($q_2 = \\dots = q_n$, a uniform bend), elbow {elbow}",
+    "q0": "the spec's",
+}
+"""How the report names each rule of ``[task] start``."""
 
 
 def _clearance_step() -> Step:

@@ -42,6 +42,7 @@ from armkit.sim.avoidance.scenario import (
     MAX_EPISODES,
     MAX_QUICK_EPISODES,
     MAX_SOLVE_EPISODES,
+    START_RULES,
     Obstacles,
     ObstacleSpace,
     Scenario,
@@ -49,6 +50,7 @@ from armkit.sim.avoidance.scenario import (
     representative_obstacle,
     sample_obstacles,
     start_configuration,
+    uniform_bend,
 )
 from armkit.sim.avoidance.store import StoreBusyError, StoreError, SweepStore, sweep_id
 from armkit.sim.avoidance.sweep import SweepError, SweepReport, run_sweep
@@ -59,4 +61,5 @@ __all__ = [
     "StoreBusyError", "SweepError", "SweepReport", "SweepStore", "Task", "Trajectory", "aggregate",
     "empty_metrics", "format_table", "representative_obstacle", "run_sweep", "sample_obstacles",
     "simulate_batch", "simulate_episode", "start_configuration", "sweep_id",
+    "START_RULES", "uniform_bend",
 ]

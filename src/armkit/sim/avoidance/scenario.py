@@ -139,6 +139,7 @@ class Scenario:
     quick_episodes: int
     solve_episodes: int
     elbow: str = "up"
+    start: str = "radial"
 
     @property
     def n(self) -> int:
@@ -291,4 +292,65 @@ def start_configuration(lengths: Sequence[float], A: np.ndarray, phi: float, elb
     q = np.zeros(n)
     q[0], q[1] = q1, q2
     q[n - 1] = phi - q1 - q2
+    return q
+
+
+START_RULES = ("radial", "uniform")
+"""The rules of ``[task] start`` when ``q0`` is omitted: the last link radial (the exam's
+3R choice, :func:`start_configuration`) or a uniform bend (:func:`uniform_bend`)."""
+
+
+def uniform_bend(lengths: Sequence[float], A: np.ndarray, elbow: str) -> np.ndarray | None:
+    r"""Inverse kinematics at A with every relative angle after the first equal.
+
+    The chain with :math:`q_2 = \dots = q_n = \beta` has its end effector at
+    :math:`p(\beta) = e^{i q_1} \sum_k l_k e^{i k \beta}` (complex notation, k = 0..n-1):
+    for equal links an arc of a regular polygon, :math:`|p| = l \sin(n\beta/2) /
+    \sin(\beta/2)`. :math:`|\beta|` is the smallest bend with :math:`|p(\beta)| = |A|`
+    (scanned on [0, pi] in 4,096 steps, then bisected to round-off), its sign from
+    ``elbow`` (``"up"``: :math:`\beta < 0`, the chain bulging to the left of the line from
+    the base to A, as the exam's elbow up), and :math:`q_1 = \operatorname{atan2}(A) -
+    \arg \sum_k l_k e^{i k \beta}`. The redundancy is spread evenly over the joints,
+    far from the folded and the stretched singularities.
+
+    Parameters
+    ----------
+    lengths : sequence of float, shape (n,)
+        Link lengths [m].
+    A : ndarray, shape (2,)
+        End-effector position [m].
+    elbow : {"up", "down"}
+
+    Returns
+    -------
+    ndarray, shape (n,) or None
+        Joint angles [rad]; ``None`` when no bend in [0, pi] reaches |A|.
+
+    Examples
+    --------
+    >>> q = uniform_bend([0.6] * 5, np.array([2.0, 1.5]), "up")
+    >>> chain_points(q, [0.6] * 5)[-1].round(12).tolist(), bool(np.all(q[1:] == q[1]))
+    ([2.0, 1.5], True)
+    """
+    links = np.asarray(lengths, dtype=float)
+    target = float(np.hypot(A[0], A[1]))
+    k = np.arange(links.size)
+
+    def reach(beta: np.ndarray) -> np.ndarray:
+        return np.abs(np.exp(1j * np.multiply.outer(beta, k)) @ links)
+
+    grid = np.linspace(0.0, np.pi, 4097)
+    below = np.nonzero(reach(grid) <= target)[0]
+    if target >= links.sum() or below.size == 0:
+        return None
+    lo, hi = grid[below[0] - 1], grid[below[0]]
+    for _ in range(100):  # |p| decreases through the bracket; halve it to round-off
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        lo, hi = (mid, hi) if reach(np.array(mid)) > target else (lo, mid)
+    beta = -hi if elbow == "up" else hi
+    tip = np.exp(1j * k * beta) @ links
+    q = np.full(links.size, beta)
+    q[0] = np.arctan2(A[1], A[0]) - np.angle(tip)
     return q

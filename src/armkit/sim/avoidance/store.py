@@ -59,7 +59,8 @@ class StoreBusyError(StoreError):
 def sweep_id(scenario: Scenario) -> str:
     """Return a stable id of the sweep: SHA-256 of the scenario without its episode counts."""
     config = dataclasses.asdict(scenario)
-    for key in ("episodes", "chunk", "quick_episodes", "solve_episodes"):
+    # q0 fixes the start: the rule that produced it (``start``) is for the report only
+    for key in ("episodes", "chunk", "quick_episodes", "solve_episodes", "start"):
         config.pop(key, None)
     text = json.dumps(config, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
