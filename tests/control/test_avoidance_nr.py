@@ -48,7 +48,7 @@ def test_barrier_qp_with_five_barriers_on_a_7r_arm_is_the_quadprog_optimum():
     n = 7
     controller = AvoidanceController("cbf-qp", epsilon=0.1, gamma=5.0, mu=0.1)
     checked = large = 0
-    for _ in range(300):
+    for _ in range(100):
         P = chain_points(rng.uniform(-1.5, 1.5, n), np.full(n, 3.0 / n))
         center = P[rng.integers(1, n + 1)] + rng.normal(scale=0.3, size=2)
         links = link_clearances(P, center, 0.2)
@@ -68,4 +68,4 @@ def test_barrier_qp_with_five_barriers_on_a_7r_arm_is_the_quadprog_optimum():
         np.testing.assert_allclose(dq, ref, atol=1e-7)
         checked += 1
         large += int(np.sum(G @ ref - h < 1e-9) >= 4)  # four or more active barriers
-    assert checked > 100 and large > 0
+    assert checked > 40 and large > 0

@@ -29,21 +29,25 @@ def nr_spec(path, n):
 
 
 @pytest.mark.parametrize("n", [3, 4, 5, 6, 7])
-def test_builtin_nr_start_reaches_A_with_a_uniform_bend_elbow_up(n):
-    """avoidance/planar-<n>r: reach 3L, q0's forward kinematics at A, q2 = ... = qn < 0."""
+def test_builtin_nr_start_reaches_A_last_link_radial_the_others_bent_uniformly(n):
+    """avoidance/planar-<n>r: reach 3L, q0 at A, last link radial, q2 = ... = q(n-1) < 0."""
     scenario = read_scenario(load_spec(f"avoidance/planar-{n}r"))
     assert scenario.n == n and scenario.start == "uniform"
     np.testing.assert_allclose(sum(scenario.lengths), 3.0, rtol=1e-15)
     q0 = np.array(scenario.q0)
     tip = chain_points(q0, np.array(scenario.lengths))[-1]
     np.testing.assert_allclose(tip, scenario.task.A, atol=1e-12)
-    assert np.all(q0[1:] == q0[1]) and q0[1] < 0  # elbow up: bent clockwise
+    np.testing.assert_allclose(q0.sum(), np.arctan2(*scenario.task.A[::-1]), atol=1e-12)
+    assert np.all(q0[1:-1] == q0[1]) and q0[1] < 0  # elbow up: bent clockwise
     assert [c.name for c in scenario.controllers][:5] == [
         "switching", "task-priority", "cbf-qp", "predictive", "neo"]
+    if n == 3:  # the exam's start
+        exam = read_scenario(load_spec("exam-2020-09-11/ex1"))
+        np.testing.assert_allclose(q0, exam.q0, atol=1e-12)
 
 
 def test_uniform_bend_is_the_smallest_bend_and_mirrors_with_the_elbow():
-    """Any lengths: the tip at A; 'down' is the mirror image; out of reach gives None."""
+    """Any lengths, with or without the last link's angle: the tip at A; 'down' mirrors 'up'."""
     rng = np.random.default_rng(21)
     for _ in range(12):
         n = int(rng.integers(3, 8))
@@ -53,8 +57,13 @@ def test_uniform_bend_is_the_smallest_bend_and_mirrors_with_the_elbow():
         up, down = uniform_bend(lengths, A, "up"), uniform_bend(lengths, A, "down")
         if up is None:  # |A| below what any bend in [0, pi] reaches
             continue
-        for q in (up, down):
+        phi = rng.uniform(-np.pi, np.pi)
+        radial = uniform_bend(lengths, A, "up", phi)
+        for q in (up, down) + ((radial,) if radial is not None else ()):
             np.testing.assert_allclose(chain_points(q, lengths)[-1], A, atol=1e-10)
+        if radial is not None:
+            np.testing.assert_allclose(radial.sum(), phi, atol=1e-12)
+            np.testing.assert_allclose(radial[1:-1], radial[1], atol=0)
         np.testing.assert_allclose(down[1:], -up[1:], rtol=0, atol=0)
         # the smallest bend: a slightly smaller one reaches farther than |A|
         k = np.arange(n)

@@ -243,9 +243,10 @@ def _read_start(table: Table, lengths: tuple[float, ...], task: Task
     """Read the start configuration q0 [rad] at A: given, or by the rule ``start``.
 
     ``start = "radial"`` (default): the last link at ``phi`` (radial by default), the rest
-    a 2R arm with ``elbow``; ``"uniform"``: every relative angle after the first equal
-    (:func:`~armkit.sim.avoidance.scenario.uniform_bend`), bent to the ``elbow`` side.
-    Returns q0, the elbow and the rule (``"q0"`` when given).
+    a 2R arm with ``elbow`` (middle links straight); ``"uniform"``: the last link at
+    ``phi``, the links before it with equal relative angles; ``"arc"``: every relative
+    angle after the first equal (:func:`~armkit.sim.avoidance.scenario.uniform_bend`),
+    bent to the ``elbow`` side. Returns q0, the elbow and the rule (``"q0"`` when given).
     """
     A = task.A
     elbow = table.string("elbow", "up", choices=["up", "down"])
@@ -257,17 +258,20 @@ def _read_start(table: Table, lengths: tuple[float, ...], task: Task
                               f"{tip.round(4).tolist()}, not at A = {list(A)}")
         return tuple(float(v) for v in q0), elbow, "q0"
     rule = _read_choice(table, "start", START_RULES, "radial")
-    if rule == "uniform":
+    if rule == "arc":
         if "phi" in table:
-            raise table.error("phi", "[task] phi is the last link's angle of start = "
-                              "\"radial\"; a uniform bend fixes it (omit phi or q0)")
+            raise table.error("phi", "[task] phi is the last link's angle; start = \"arc\" "
+                              "bends every link (omit phi, or use start = \"uniform\")")
         solved = uniform_bend(lengths, np.array(A), elbow)
         if solved is None:
             raise table.error("start", f"[task] no uniform bend of the links reaches A = "
                               f"{list(A)}; give q0")
         return tuple(float(v) for v in solved), elbow, rule
     phi = table.value("phi", float(np.arctan2(A[1], A[0])))
-    solved = start_configuration(lengths, np.array(A), phi, elbow)
+    if rule == "uniform":
+        solved = uniform_bend(lengths, np.array(A), elbow, phi)
+    else:
+        solved = start_configuration(lengths, np.array(A), phi, elbow)
     if solved is None:
         raise table.error("phi", f"[task] A = {list(A)} cannot be reached with the last "
                           f"link at phi = {phi:.4g} rad; give another phi or q0")

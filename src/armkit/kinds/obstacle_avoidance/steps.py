@@ -79,8 +79,10 @@ def _task_step(scenario: Scenario) -> Step:
 
 _START_TEXT = {
     "radial": "the inverse kinematics at $A$ with elbow {elbow}",
-    "uniform": "the inverse kinematics at $A$ with every relative angle after the first "
-               "equal ($q_2 = \\dots = q_n$, a uniform bend), elbow {elbow}",
+    "uniform": "the inverse kinematics at $A$ with the last link radial and the links "
+               "before it bent uniformly ($q_2 = \\dots = q_{{n-1}}$), elbow {elbow}",
+    "arc": "the inverse kinematics at $A$ with every relative angle after the first "
+           "equal ($q_2 = \\dots = q_n$, a uniform bend), elbow {elbow}",
     "q0": "the spec's",
 }
 """How the report names each rule of ``[task] start``."""

@@ -295,12 +295,15 @@ def start_configuration(lengths: Sequence[float], A: np.ndarray, phi: float, elb
     return q
 
 
-START_RULES = ("radial", "uniform")
-"""The rules of ``[task] start`` when ``q0`` is omitted: the last link radial (the exam's
-3R choice, :func:`start_configuration`) or a uniform bend (:func:`uniform_bend`)."""
+START_RULES = ("radial", "uniform", "arc")
+"""The rules of ``[task] start`` when ``q0`` is omitted: the last link at ``phi`` and a 2R
+elbow with the middle links straight (the exam's 3R choice, :func:`start_configuration`);
+the last link at ``phi`` and the links before it bent uniformly (``uniform``, the same
+as ``radial`` for 3R); every link bent uniformly (``arc``), see :func:`uniform_bend`."""
 
 
-def uniform_bend(lengths: Sequence[float], A: np.ndarray, elbow: str) -> np.ndarray | None:
+def uniform_bend(lengths: Sequence[float], A: np.ndarray, elbow: str,
+                 phi: float | None = None) -> np.ndarray | None:
     r"""Inverse kinematics at A with every relative angle after the first equal.
 
     The chain with :math:`q_2 = \dots = q_n = \beta` has its end effector at
@@ -332,6 +335,13 @@ def uniform_bend(lengths: Sequence[float], A: np.ndarray, elbow: str) -> np.ndar
     >>> chain_points(q, [0.6] * 5)[-1].round(12).tolist(), bool(np.all(q[1:] == q[1]))
     ([2.0, 1.5], True)
     """
+    if phi is not None:  # the last link at phi, the others bent uniformly to its wrist
+        head = np.asarray(lengths, dtype=float)
+        W = np.asarray(A, dtype=float) - head[-1] * np.array([np.cos(phi), np.sin(phi)])
+        first = uniform_bend(head[:-1], W, elbow)
+        if first is None:
+            return None
+        return np.append(first, phi - first.sum())
     links = np.asarray(lengths, dtype=float)
     target = float(np.hypot(A[0], A[1]))
     k = np.arange(links.size)
