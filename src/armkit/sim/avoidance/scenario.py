@@ -338,7 +338,7 @@ def uniform_bend(lengths: Sequence[float], A: np.ndarray, elbow: str,
     if phi is not None:  # the last link at phi, the others bent uniformly to its wrist
         head = np.asarray(lengths, dtype=float)
         W = np.asarray(A, dtype=float) - head[-1] * np.array([np.cos(phi), np.sin(phi)])
-        first = uniform_bend(head[:-1], W, elbow)
+        first = uniform_bend(tuple(head[:-1]), W, elbow)
         if first is None:
             return None
         return np.append(first, phi - first.sum())
