@@ -138,3 +138,17 @@ def test_ex1_results_are_those_before_the_nr_generalisation():
         np.testing.assert_array_equal(got[:, 0], [r[0] for r in rows], err_msg=name)
         np.testing.assert_allclose(got[:, 1:], np.array(rows)[:, 1:], rtol=1e-8, atol=1e-6,
                                    err_msg=name)
+
+
+@pytest.mark.parametrize("task, message", [
+    ('start = "arc"\nphi = 0.5\n', "phi"),
+    ('start = "spiral"\n', "start"),
+])
+def test_start_rule_errors_are_located(tmp_path, task, message):
+    """A bad start rule, or phi with the rule that fixes it, is one located spec error."""
+    from armkit.errors import SpecError
+
+    path = write_small(tmp_path / "bad.toml", **{"[task]\n": "[task]\n" + task})
+    with pytest.raises(SpecError, match=message) as error:
+        read_scenario(load_spec(path))
+    assert "bad.toml:" in str(error.value)
