@@ -138,4 +138,14 @@ def sweep_command(args: Any) -> int:
     out.print(f"computed {report.computed_runs} episode runs in {report.seconds:.1f} s "
               f"({runs_per_s:,.0f} runs/s, engine {args.engine}); store {args.store}: "
               f"sweep {report.sweep}, {report.store_rows} rows")
+    out.print(peak_memory_line(report))
     return 0
+
+
+def peak_memory_line(report) -> str:
+    """Return the line of the peak resident memory of the coordinator and each worker."""
+    own = os.getpid()
+    workers = [f"{'in the coordinator' if pid == own else f'pid {pid}'} {mb:,.0f} MB"
+               for pid, mb in sorted(report.peak_rss_workers_mb.items())]
+    return (f"peak memory (resident): coordinator {report.peak_rss_coordinator_mb:,.0f} MB; "
+            f"workers: {', '.join(workers) or 'none ran'}")

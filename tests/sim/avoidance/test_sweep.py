@@ -59,6 +59,9 @@ def test_store_holds_one_row_per_episode_and_controller(reference):
     assert set(report.summary) == {c.name for c in scenario.controllers}
     for values in report.summary.values():
         assert 0 <= values["success_rate"] <= 1 and values["episodes"] == 12
+    # workers=1: the chunks ran in this process, whose peak is the coordinator's
+    assert list(report.peak_rss_workers_mb) == [os.getpid()]
+    assert 0 < report.peak_rss_workers_mb[os.getpid()] <= report.peak_rss_coordinator_mb
 
 
 def test_resume_computes_only_what_is_missing(reference, tmp_path):
@@ -179,11 +182,17 @@ def test_killed_worker_is_replaced_and_nothing_is_lost(spec_path, reference, tmp
 
 
 def test_sweep_cli_prints_the_table(spec_path, tmp_path, capsys):
-    """``armkit sweep`` prints the summary table."""
+    """``armkit sweep`` prints the summary table and the peak memory, kept in the store."""
     assert main(["sweep", str(spec_path), "--episodes", "3", "--store",
                  str(tmp_path / "cli.sqlite"), "--workers", "1"]) == 0
     out = capsys.readouterr().out
     assert "switching-points" in out and "success" in out and "excluded" in out
+    assert "peak memory (resident): coordinator" in out and "in the coordinator" in out
+    with sqlite3.connect(tmp_path / "cli.sqlite") as connection:
+        coordinator, worker, workers = connection.execute(
+            "SELECT peak_rss_coordinator_mb, peak_rss_worker_mb, workers FROM runs").fetchone()
+    connection.close()
+    assert 0 < worker <= coordinator and workers == 1
 
 
 @pytest.mark.parametrize("argv, message", [

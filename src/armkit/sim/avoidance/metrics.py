@@ -194,6 +194,100 @@ def aggregate(metrics: EpisodeMetrics | Mapping[str, np.ndarray]) -> dict[str, f
     }
 
 
+_MEANS = (("path_error_rms", "path_error_rms"), ("path_error_max", "path_error_max"),
+          ("path_error_avoid_mean", "path_error_avoid_max"),
+          ("min_clearance_mean", "min_clearance"), ("switches", "switches"),
+          ("max_dq_jump_mean", "max_dq_jump"), ("avoid_time", "avoid_time"),
+          ("completion_time", "completion_time"))
+_MAXIMA = (("path_error_max_worst", "path_error_max"),
+           ("path_error_far_max", "path_error_far_max"), ("max_dq_jump", "max_dq_jump"),
+           ("max_dq_jump_at_switch", "max_dq_jump_at_switch"),
+           ("max_dq_jump_smooth", "max_dq_jump_smooth"), ("max_dq", "max_dq"))
+_ORDER = ("success_rate", "collision_rate", "stuck_rate", "timeout_rate", "path_error_rms",
+          "path_error_max", "path_error_max_worst", "path_error_far_max",
+          "path_error_avoid_mean", "min_clearance", "min_clearance_mean", "switches",
+          "max_dq_jump", "max_dq_jump_mean", "max_dq_jump_at_switch", "max_dq_jump_smooth",
+          "max_dq", "avoid_time", "completion_time", "episodes", "simulated", "excluded",
+          "blind_near", "sensed")
+
+
+class RunningAggregate:
+    """The aggregate of :func:`aggregate`, fed a batch of episodes at a time.
+
+    Memory does not grow with the number of episodes: counts, sums of finite values,
+    minima and maxima are kept. Each batch is summed with NumPy (pairwise) and the batch
+    sums are added in order, so with one batch the result is bit for bit that of
+    :func:`aggregate`; with several, a mean may differ from it in the last digits
+    (relative ~1e-15, the rounding of a different summation order).
+
+    Examples
+    --------
+    >>> m = empty_metrics(3); m["status"][:] = [0, 4, 1]; m["path_error_rms"][:] = [1, 9, 2]
+    >>> running = RunningAggregate()
+    >>> for part in (slice(0, 2), slice(2, 3)):
+    ...     running.add({k: v[part] for k, v in m.items()})
+    >>> r = running.result(); r["success_rate"], r["path_error_rms"], r["excluded"]
+    (0.5, 1.5, 1)
+    """
+
+    def __init__(self) -> None:
+        self.episodes = 0
+        self.simulated = 0
+        self.status = {code: 0 for code in (SUCCESS, COLLISION, STUCK, TIMEOUT)}
+        self.flags = {"blind_near": 0, "sensed": 0}
+        self.sums = {key: 0.0 for key, _ in _MEANS}
+        self.counts = {key: 0 for key, _ in _MEANS}
+        self.maxima: dict[str, float] = {}
+        self.minimum: float | None = None
+
+    def add(self, batch: EpisodeMetrics | Mapping[str, np.ndarray]) -> None:
+        """Add the episodes of ``batch`` (per-episode arrays of one controller)."""
+        m = batch._asdict() if hasattr(batch, "_asdict") else dict(batch)
+        status = np.asarray(m["status"])
+        simulated = status != EXCLUDED
+        self.episodes += int(status.size)
+        self.simulated += int(simulated.sum())
+        for code in self.status:
+            self.status[code] += int((status[simulated] == code).sum())
+        for name in self.flags:
+            self.flags[name] += int(np.asarray(m[name], dtype=bool)[simulated].sum())
+
+        def pick(name: str) -> np.ndarray:
+            return _finite(np.asarray(m[name], dtype=float)[simulated])
+
+        for key, name in _MEANS:
+            values = pick(name)
+            if values.size:
+                self.sums[key] += float(values.sum())
+                self.counts[key] += int(values.size)
+        for key, name in _MAXIMA:
+            values = pick(name)
+            if values.size:
+                top = float(values.max())
+                self.maxima[key] = max(self.maxima.get(key, top), top)
+        values = pick("min_clearance")
+        if values.size:
+            low = float(values.min())
+            self.minimum = low if self.minimum is None else min(self.minimum, low)
+
+    def result(self) -> dict[str, float | int]:
+        """Return the aggregate (the keys and meaning of :func:`aggregate`)."""
+        nan = float("nan")
+        count = self.simulated
+        out: dict[str, float | int] = {}
+        for key, code in (("success_rate", SUCCESS), ("collision_rate", COLLISION),
+                          ("stuck_rate", STUCK), ("timeout_rate", TIMEOUT)):
+            out[key] = self.status[code] / count if count else nan
+        for key, _ in _MEANS:
+            out[key] = self.sums[key] / self.counts[key] if self.counts[key] else nan
+        for key, _ in _MAXIMA:
+            out[key] = self.maxima.get(key, nan)
+        out["min_clearance"] = nan if self.minimum is None else self.minimum
+        out.update(episodes=self.episodes, simulated=count, excluded=self.episodes - count,
+                   **self.flags)
+        return {key: out[key] for key in _ORDER}
+
+
 def format_table(summary: Mapping[str, Mapping[str, float]]) -> list[list[str]]:
     """Rows ``[controller, value, ...]`` for :data:`TABLE_COLUMNS` (a header row first)."""
     rows = [["controller"] + [label for _, label, _ in TABLE_COLUMNS]]

@@ -84,3 +84,25 @@ def kill_processes(pids: Iterable[int]) -> None:
             if done:
                 break
             time.sleep(0.01)
+
+
+def peak_rss_mb(children: bool = False) -> float:
+    """Return the peak resident memory of this process (or its reaped children) [MB].
+
+    ``resource.getrusage(...).ru_maxrss`` (kilobytes on Linux, bytes on macOS); where
+    ``resource`` is missing (Windows), the current resident size from psutil.
+
+    Parameters
+    ----------
+    children : bool
+        ``RUSAGE_CHILDREN``: the largest peak among the terminated, waited-for children.
+    """
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - Windows
+        import psutil
+
+        return psutil.Process().memory_info().rss / 2**20
+    who = resource.RUSAGE_CHILDREN if children else resource.RUSAGE_SELF
+    peak = resource.getrusage(who).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 2**10

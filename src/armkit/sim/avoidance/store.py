@@ -19,6 +19,10 @@ Safety
   ``FILE.lock`` for the whole run (released by the kernel when the process dies, even by
   SIGKILL) and records the run in the ``runs`` table; a second writer is refused with
   the first one's process id.
+- Each run's peak resident memory (coordinator, largest worker, number of workers) is
+  recorded in ``runs`` (schema 3; a schema-2 store gets the columns when opened).
+- The summary reads rows :data:`BATCH_ROWS` at a time (:meth:`SweepStore.batches`), so
+  a store of millions of rows is aggregated in bounded memory.
 - Committed rows are never deleted, except by :meth:`SweepStore.delete` under the writer
   lock (``armkit sweep --overwrite``).
 """
@@ -44,7 +48,10 @@ from armkit.sim.avoidance.scenario import Scenario
 COLUMNS = ("cx", "cy", "radius") + METRICS
 _INTEGER = {"status", "switches", "blind_near", "sensed"}
 APPLICATION_ID = 0x41524B53  # "ARKS": armkit sweep store
-SCHEMA_VERSION = 2  # 1: sweeps + episodes (armkit 0.2, no id); 2: + runs, ids
+SCHEMA_VERSION = 3  # 1: sweeps + episodes (armkit 0.2, no id); 2: + runs, ids; 3: + peaks
+_RUN_PEAKS = ("peak_rss_coordinator_mb", "peak_rss_worker_mb", "workers")
+BATCH_ROWS = 8192
+"""Rows read at a time by :meth:`SweepStore.batches` (a few MB of Python objects)."""
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 
 
@@ -77,7 +84,8 @@ def _schema_sql() -> str:
             PRIMARY KEY (sweep, episode, controller)) WITHOUT ROWID;
         CREATE TABLE IF NOT EXISTS runs (
             run INTEGER PRIMARY KEY, sweep TEXT, pid INTEGER, host TEXT, started TEXT,
-            finished TEXT, episodes INTEGER, status TEXT);
+            finished TEXT, episodes INTEGER, status TEXT,
+            peak_rss_coordinator_mb REAL, peak_rss_worker_mb REAL, workers INTEGER);
         PRAGMA application_id = {APPLICATION_ID};
         PRAGMA user_version = {SCHEMA_VERSION};
     """
@@ -147,9 +155,21 @@ class SweepStore:
             self.connection.execute("PRAGMA journal_mode=WAL")
             self.connection.execute("PRAGMA synchronous=FULL")
             self.connection.executescript("BEGIN IMMEDIATE;" + _schema_sql() + "COMMIT;")
+            self._migrate()
         except sqlite3.DatabaseError as exc:
             self.connection.close()
             raise StoreError(f"{self.path}: cannot use as a sweep store ({exc})") from None
+
+    def _migrate(self) -> None:
+        """Add the columns of schema 3 to the ``runs`` table of a schema-2 store."""
+        have = {row[1] for row in self.connection.execute("PRAGMA table_info(runs)")}
+        missing = [c for c in _RUN_PEAKS if c not in have]
+        if missing:
+            with self.connection:
+                self.connection.execute("BEGIN IMMEDIATE")
+                for column in missing:
+                    kind = "INTEGER" if column == "workers" else "REAL"
+                    self.connection.execute(f"ALTER TABLE runs ADD COLUMN {column} {kind}")
 
     def close(self) -> None:
         """Close the connection (and release the writer lock if held)."""
@@ -244,6 +264,15 @@ class SweepStore:
             cursor = self.connection.execute("DELETE FROM episodes WHERE sweep = ?", (sweep,))
         return cursor.rowcount
 
+    def record_peaks(self, run: int, coordinator_mb: float, worker_mb: float | None,
+                     workers: int) -> None:
+        """Record the peak resident memory of a run's coordinator and largest worker [MB]."""
+        with self.connection:
+            self.connection.execute("BEGIN IMMEDIATE")
+            self.connection.execute(
+                "UPDATE runs SET peak_rss_coordinator_mb = ?, peak_rss_worker_mb = ?, "
+                "workers = ? WHERE run = ?", (coordinator_mb, worker_mb, workers, run))
+
     def runs(self) -> list[tuple]:
         """Return the recorded runs: (run, sweep, pid, started, finished, episodes, status)."""
         return self.connection.execute(
@@ -251,17 +280,48 @@ class SweepStore:
             "ORDER BY run").fetchall()
 
     # -- rows --------------------------------------------------------------------------------
-    def done(self, sweep: str, controller: str, limit: int) -> np.ndarray:
-        """Episode indices below ``limit`` already stored for ``controller``."""
+    def done(self, sweep: str, controller: str, limit: int, low: int = 0) -> np.ndarray:
+        """Episode indices in ``low .. limit - 1`` already stored for ``controller``."""
         rows = self.connection.execute(
-            "SELECT episode FROM episodes WHERE sweep = ? AND controller = ? AND episode < ?",
-            (sweep, controller, limit)).fetchall()
+            "SELECT episode FROM episodes WHERE sweep = ? AND controller = ? "
+            "AND episode >= ? AND episode < ? ORDER BY episode",
+            (sweep, controller, low, limit)).fetchall()
         return np.array([r[0] for r in rows], dtype=np.int64)
 
-    def count(self, sweep: str) -> int:
-        """Return the number of rows of ``sweep``."""
-        return self.connection.execute("SELECT COUNT(*) FROM episodes WHERE sweep = ?",
-                                       (sweep,)).fetchone()[0]
+    def count(self, sweep: str, controller: str | None = None, limit: int | None = None
+              ) -> int:
+        """Return the number of rows of ``sweep`` (of one controller, below an episode)."""
+        query = "SELECT COUNT(*) FROM episodes WHERE sweep = ?"
+        params: list[str | int] = [sweep]
+        if controller is not None:
+            query += " AND controller = ?"
+            params.append(controller)
+        if limit is not None:
+            query += " AND episode < ?"
+            params.append(limit)
+        return self.connection.execute(query, params).fetchone()[0]
+
+    def batches(self, sweep: str, controller: str, limit: int | None = None,
+                size: int = BATCH_ROWS) -> Iterator[dict[str, np.ndarray]]:
+        """Yield ``controller``'s stored metrics by episode, ``size`` rows at a time.
+
+        Each batch maps every name of :data:`METRICS` to a float array (NULL, i.e. a
+        non-finite value, as NaN; the integer and flag columns as 0/1 floats): memory
+        is bounded by ``size`` whatever the number of rows.
+        """
+        query = ("SELECT " + ", ".join(METRICS) + " FROM episodes WHERE sweep = ? AND "
+                 "controller = ?")
+        params: list = [sweep, controller]
+        if limit is not None:
+            query += " AND episode < ?"
+            params.append(limit)
+        cursor = self.connection.execute(query + " ORDER BY episode", params)
+        try:
+            while rows := cursor.fetchmany(max(1, size)):
+                table = np.array(rows, dtype=float).reshape(len(rows), len(METRICS))
+                yield {name: table[:, k] for k, name in enumerate(METRICS)}
+        finally:
+            cursor.close()
 
     def write(self, sweep: str, controller: str, episodes: Sequence[int],
               obstacles: tuple[np.ndarray, np.ndarray], metrics: EpisodeMetrics) -> int:

@@ -8,27 +8,35 @@ the coordinating process only. So every engine and every chunking gives the same
 a killed worker only loses its unfinished chunk, which is computed again (the local
 engine restarts its pool, Dask reschedules it); an interrupted run keeps every
 committed chunk and ``resume`` computes only the missing episodes.
+
+Memory is bounded whatever the number of episodes: the chunks are planned lazily (the
+stored episodes are read a window at a time), at most ``2 x workers`` chunks are in
+flight, a chunk's rows are dropped once committed, and :func:`summarize` reads the
+store in batches (:class:`~armkit.sim.avoidance.metrics.RunningAggregate`). Every chunk
+reports its worker's peak resident memory; :class:`SweepReport` gives the peaks of the
+coordinator and of each worker, also recorded in the store's ``runs`` table.
 """
 
 from __future__ import annotations
 
+import itertools
 import os
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing import get_context
-from typing import Callable, Literal
+from typing import Callable, Iterator, Literal
 
 import numpy as np
 
 from armkit.display import RichDisplay
 from armkit.errors import ArmkitError
 from armkit.sim.avoidance.episodes import simulate_batch
-from armkit.sim.avoidance.metrics import EpisodeMetrics, aggregate
-from armkit.sim.avoidance.processes import die_with_parent, kill_processes
+from armkit.sim.avoidance.metrics import EpisodeMetrics, RunningAggregate
+from armkit.sim.avoidance.processes import die_with_parent, kill_processes, peak_rss_mb
 from armkit.sim.avoidance.scenario import Scenario, sample_obstacles
-from armkit.sim.avoidance.store import SweepStore, sweep_id
+from armkit.sim.avoidance.store import BATCH_ROWS, SweepStore, sweep_id
 
 Engine = Literal["local", "dask"]
 
@@ -55,6 +63,8 @@ class ChunkResult:
     metrics: EpisodeMetrics
     seconds: float
     steps: int
+    pid: int = 0
+    peak_rss_mb: float = 0.0
 
 
 def run_chunk(scenario: Scenario, chunk: Chunk) -> ChunkResult:
@@ -67,58 +77,90 @@ def run_chunk(scenario: Scenario, chunk: Chunk) -> ChunkResult:
     steps = int(np.nansum(np.round(metrics.end_time / scenario.dt)) + np.isfinite(
         metrics.end_time).sum())
     return ChunkResult(chunk, obstacles.center, obstacles.radius, metrics,
-                       time.perf_counter() - start, steps)
+                       time.perf_counter() - start, steps, os.getpid(), peak_rss_mb())
+
+
+PLAN_WINDOW = 65_536
+"""Episode indices whose stored rows :func:`plan` reads at a time."""
 
 
 def plan(store: SweepStore, sweep: str, scenario: Scenario, episodes: int, chunk_size: int
-         ) -> list[Chunk]:
-    """Return the chunks still missing from the store for episodes ``0 .. episodes - 1``."""
-    chunks = []
+         ) -> Iterator[Chunk]:
+    """Yield the chunks still missing from the store for episodes ``0 .. episodes - 1``.
+
+    Lazily, controller by controller: the stored episodes are read ``PLAN_WINDOW`` at
+    a time, so memory does not grow with ``episodes``; the chunks are those of one pass
+    over all the missing episodes (full chunks of ``chunk_size``, the last one shorter).
+    """
     for controller in scenario.controllers:
-        done = store.done(sweep, controller.name, episodes)
-        missing = np.setdiff1d(np.arange(episodes, dtype=np.int64), done)
-        for start in range(0, missing.size, chunk_size):
-            part = missing[start:start + chunk_size]
-            chunks.append(Chunk(controller.name, tuple(int(i) for i in part)))
-    return chunks
-
-
-def _store_result(store: SweepStore, sweep: str, result: ChunkResult) -> int:
-    return store.write(sweep, result.chunk.controller, result.chunk.episodes,
-                       (result.center, result.radius), result.metrics)
+        waiting = np.empty(0, dtype=np.int64)
+        for low in range(0, episodes, PLAN_WINDOW):
+            high = min(episodes, low + PLAN_WINDOW)
+            done = store.done(sweep, controller.name, high, low)
+            missing = np.setdiff1d(np.arange(low, high, dtype=np.int64), done)
+            waiting = np.concatenate([waiting, missing])
+            while waiting.size >= chunk_size:
+                yield Chunk(controller.name, tuple(int(i) for i in waiting[:chunk_size]))
+                waiting = waiting[chunk_size:]
+        if waiting.size:
+            yield Chunk(controller.name, tuple(int(i) for i in waiting))
 
 
 Progress = Callable[[int], None]
 
 
-def _run_local(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Chunk],
-               workers: int, advance: Progress, retries: int = 3) -> None:
+@dataclass
+class _Tally:
+    """The peak resident memory [MB] each worker process reported (by process id)."""
+
+    peaks: dict[int, float] = field(default_factory=dict)
+
+    def note(self, result: ChunkResult) -> None:
+        self.peaks[result.pid] = max(self.peaks.get(result.pid, 0.0), result.peak_rss_mb)
+
+
+def _store_result(store: SweepStore, sweep: str, result: ChunkResult, tally: _Tally,
+                  advance: Progress) -> None:
+    store.write(sweep, result.chunk.controller, result.chunk.episodes,
+                (result.center, result.radius), result.metrics)
+    tally.note(result)
+    advance(len(result.chunk.episodes))
+
+
+def _run_local(store: SweepStore, sweep: str, scenario: Scenario, chunks: Iterator[Chunk],
+               workers: int, advance: Progress, tally: _Tally, retries: int = 3) -> None:
     if workers <= 1:
         for chunk in chunks:
-            _store_result(store, sweep, run_chunk(scenario, chunk))
-            advance(len(chunk.episodes))
+            _store_result(store, sweep, run_chunk(scenario, chunk), tally, advance)
         return
-    pending = list(chunks)
+    retry: list[Chunk] = []  # the chunks in flight when the pool broke
     failures = 0
-    while pending:
+    while True:
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
                                    initializer=die_with_parent, initargs=(os.getpid(),))
+        futures: dict = {}
         try:
-            futures = {pool.submit(run_chunk, scenario, c): c for c in pending}
-            while futures:
+            while True:
+                while len(futures) < 2 * workers:  # bounded: never all chunks at once
+                    queued = retry.pop(0) if retry else next(chunks, None)
+                    if queued is None:
+                        break
+                    futures[pool.submit(run_chunk, scenario, queued)] = queued
+                if not futures:
+                    break
                 finished, _ = wait(futures, return_when=FIRST_COMPLETED)
                 for future in finished:
-                    chunk = futures.pop(future)
-                    _store_result(store, sweep, future.result())
-                    pending.remove(chunk)
-                    advance(len(chunk.episodes))
+                    result = future.result()
+                    del futures[future]
+                    _store_result(store, sweep, result, tally, advance)
         except BrokenProcessPool:
             pool.shutdown(wait=True)
+            retry = list(futures.values()) + retry
             failures += 1
             if failures > retries:
-                raise SweepError(f"the worker pool broke {failures} times; "
-                                 f"{len(pending)} chunks are missing (rerun with --resume)"
-                                 ) from None
+                raise SweepError(f"the worker pool broke {failures} times; chunks are "
+                                 "missing (rerun with --resume)") from None
+            continue
         except BaseException:  # Ctrl-C or an error: stop the workers now, not after a chunk
             # the pool's own processes (CPython keeps them in ``_processes``), else every
             # spawned child of this process
@@ -126,8 +168,8 @@ def _run_local(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[C
             kill_processes(own)
             pool.shutdown(wait=False, cancel_futures=True)
             raise
-        else:
-            pool.shutdown(wait=True)
+        pool.shutdown(wait=True)
+        return
 
 
 def _child_pids() -> list[int]:
@@ -149,8 +191,8 @@ def _child_pids() -> list[int]:
     return found
 
 
-def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Chunk],
-              workers: int, advance: Progress, scheduler: str | None,
+def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: Iterator[Chunk],
+              workers: int, advance: Progress, tally: _Tally, scheduler: str | None,
               processes: bool) -> None:
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -170,12 +212,17 @@ def _run_dask(store: SweepStore, sweep: str, scenario: Scenario, chunks: list[Ch
             client.register_plugin(ParentWatch(os.getpid()))
             pids = list(client.run(os.getpid).values())
         shared = client.scatter(scenario, broadcast=True)
-        futures = [client.submit(run_chunk, shared, c, pure=False, retries=3) for c in chunks]
-        for future in as_completed(futures):
+        flight = 2 * max(1, workers, len(client.scheduler_info().get("workers", {})))
+        running = as_completed()
+        for chunk in itertools.islice(chunks, flight):  # bounded: never all chunks at once
+            running.add(client.submit(run_chunk, shared, chunk, pure=False, retries=3))
+        for future in running:
             result = future.result()
-            _store_result(store, sweep, result)
-            advance(len(result.chunk.episodes))
             future.release()
+            _store_result(store, sweep, result, tally, advance)
+            queued = next(chunks, None)
+            if queued is not None:
+                running.add(client.submit(run_chunk, shared, queued, pure=False, retries=3))
     except KeyboardInterrupt:  # Ctrl-C: our workers go now; closing the cluster takes seconds
         if cluster is not None and processes:
             kill_processes(pids + _child_pids())
@@ -206,7 +253,14 @@ def _close_quietly(client, cluster) -> None:
 
 @dataclass(frozen=True)
 class SweepReport(RichDisplay):
-    """Outcome of :func:`run_sweep`."""
+    """Outcome of :func:`run_sweep`.
+
+    ``peak_rss_coordinator_mb`` is the coordinating process's peak resident memory over
+    its whole life (``ru_maxrss``: imports, planning, committing and the summary
+    included); ``peak_rss_workers_mb`` maps each process that simulated chunks (its
+    process id; the coordinator's own id when it simulated them itself) to its peak
+    after its last chunk [MB].
+    """
 
     sweep: str
     episodes: int
@@ -214,6 +268,8 @@ class SweepReport(RichDisplay):
     seconds: float
     summary: dict[str, dict[str, float | int]]
     store_rows: int
+    peak_rss_coordinator_mb: float = 0.0
+    peak_rss_workers_mb: dict[int, float] = field(default_factory=dict)
 
 
 def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: str = "",
@@ -258,7 +314,8 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
         Another process is writing the store.
     """
     sweep = sweep_id(scenario)
-    with store.writer(sweep, episodes):
+    tally = _Tally()
+    with store.writer(sweep, episodes) as run:
         stored = store.count(sweep)
         if stored and not (resume or overwrite):
             raise SweepError(
@@ -270,25 +327,41 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
             store.delete(sweep)
         workers = workers or os.cpu_count() or 1
         size = chunk_size or max(1, min(scenario.chunk, -(-episodes // max(1, 2 * workers))))
+        total = sum(episodes - store.count(sweep, c.name, episodes)
+                    for c in scenario.controllers)
         chunks = plan(store, sweep, scenario, episodes, size)
-        total = sum(len(c.episodes) for c in chunks)
         advance = progress(total) if progress is not None else (lambda n: None)
         start = time.perf_counter()
-        if chunks:
+        if total:
             if engine == "local":
-                _run_local(store, sweep, scenario, chunks, workers, advance)
+                _run_local(store, sweep, scenario, chunks, workers, advance, tally)
             elif engine == "dask":
-                _run_dask(store, sweep, scenario, chunks, workers, advance, scheduler,
+                _run_dask(store, sweep, scenario, chunks, workers, advance, tally, scheduler,
                           processes)
             else:
                 raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
         seconds = time.perf_counter() - start
-    summary = summarize(store, sweep, scenario, episodes)
-    return SweepReport(sweep, episodes, total, seconds, summary, store.count(sweep))
+        summary = summarize(store, sweep, scenario, episodes)
+        coordinator = peak_rss_mb()
+        store.record_peaks(run, coordinator, max(tally.peaks.values(), default=None),
+                           len(tally.peaks))
+    return SweepReport(sweep, episodes, total, seconds, summary, store.count(sweep),
+                       coordinator, dict(tally.peaks))
 
 
-def summarize(store: SweepStore, sweep: str, scenario: Scenario, episodes: int
-              ) -> dict[str, dict[str, float | int]]:
-    """Aggregate metrics per controller from the stored rows of episodes below ``episodes``."""
-    data = store.load(sweep, limit=episodes, controllers=[c.name for c in scenario.controllers])
-    return {name: aggregate(columns) for name, columns in data.items()}
+def summarize(store: SweepStore, sweep: str, scenario: Scenario, episodes: int,
+              batch: int = BATCH_ROWS) -> dict[str, dict[str, float | int]]:
+    """Aggregate metrics per controller from the stored rows of episodes below ``episodes``.
+
+    The rows are read ``batch`` at a time into a
+    :class:`~armkit.sim.avoidance.metrics.RunningAggregate`: memory does not grow with
+    the number of rows.
+    """
+    out = {}
+    for controller in scenario.controllers:
+        running = RunningAggregate()
+        for part in store.batches(sweep, controller.name, limit=episodes, size=batch):
+            running.add(part)
+        if running.episodes:
+            out[controller.name] = running.result()
+    return out
