@@ -59,7 +59,7 @@ from armkit.outdir import (
     os_error_text,
     write_manifest,
 )
-from armkit.results import Figure, ProblemResult
+from armkit.results import Figure, ProblemResult, mark_non_finite
 from armkit.spec import DEFAULT_SET, Spec, builtin_sets, load_spec, resolve_builtin
 from armkit.version import __version__
 
@@ -286,6 +286,17 @@ def _refuse_overflowed(result: ProblemResult) -> None:
                              "too large for double precision (scale them, e.g. other units)")
 
 
+def _without_non_finite(result: ProblemResult) -> ProblemResult:
+    """Give every inf or nan result as "undefined", with a finding naming them."""
+    marked, names = mark_non_finite(result.results)
+    if not names:
+        return result
+    shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+    finding = (f"Not finite, so given as \"undefined\" instead of numbers: {shown} (a "
+               "value past double precision, or a quantity that does not exist here).")
+    return replace(result, results=marked, findings=[*result.findings, finding])
+
+
 def problem_budget(allow_long: bool) -> float | None:
     """Return the per-problem budget [s]: none with ``--allow-long``."""
     if allow_long:
@@ -339,8 +350,8 @@ def solve_isolated(read: ReadSpec, pid: str, work: Path, quick: bool = False,
             _refuse_overflowed(result)
         if not isinstance(result, ProblemResult):
             raise TypeError(f"solve returned {type(result).__name__}, expected ProblemResult")
-        result = replace(result, id=pid, statement=result.statement or spec.statement,
-                         error="")
+        result = replace(_without_non_finite(result), id=pid,
+                         statement=result.statement or spec.statement, error="")
         json.dumps(result.to_json())       # exportable, or fail here rather than later
         problem_html(result, work)         # renderable, likewise
         problem_markdown(result, work)

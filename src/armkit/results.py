@@ -312,3 +312,65 @@ def _symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
     else:
         tex = latex(value)
     return {"sympy": text, "latex": tex}
+
+
+UNDEFINED = "undefined"
+"""What a non-finite result (inf, nan) is exported and shown as: never a number."""
+
+
+def _not_finite(value: Any) -> bool:
+    """Whether ``value`` is a number or numeric array with an inf or nan in it."""
+    if isinstance(value, (bool, np.bool_, str)) or value is None:
+        return False
+    if isinstance(value, (float, np.floating, complex, np.complexfloating)):
+        return not np.isfinite(value)
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "fc" and not bool(np.isfinite(value).all())
+    if isinstance(value, sp.MatrixBase):
+        return any(_not_finite(e) for e in value)
+    if isinstance(value, sp.Basic):
+        return bool(value.is_number and value.has(sp.nan, sp.zoo, sp.oo, -sp.oo))
+    if isinstance(value, (list, tuple)) and value and not isinstance(value[0], Mapping):
+        return any(_not_finite(v) for v in value)
+    return False
+
+
+def mark_non_finite(results: Mapping[str, Any], prefix: str = ""
+                    ) -> tuple[dict[str, Any], list[str]]:
+    """Replace every non-finite numeric result by :data:`UNDEFINED`; name the ones replaced.
+
+    A number, array or numeric SymPy value with an inf or a nan in it is not a value to
+    print (an overflow, or a quantity undefined there): the whole value becomes
+    ``"undefined"``. Mappings are walked, so a nested entry (``summary.switching.
+    completion_time``) is replaced alone.
+
+    Returns
+    -------
+    results : dict
+        A copy with the replacements.
+    names : list of str
+        The dotted names replaced.
+
+    Examples
+    --------
+    >>> mark_non_finite({"a": 1.0, "b": [1.0, float("inf")], "c": {"d": float("nan")}})
+    ({'a': 1.0, 'b': 'undefined', 'c': {'d': 'undefined'}}, ['b', 'c.d'])
+    """
+    out: dict[str, Any] = {}
+    names: list[str] = []
+    for key, value in results.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out[key], inner = mark_non_finite(value, f"{name}.")
+            names += inner
+        elif isinstance(value, (list, tuple)) and value and all(
+                isinstance(v, Mapping) for v in value):
+            rows = [mark_non_finite(v, f"{name}[{i}].") for i, v in enumerate(value)]
+            out[key] = [row for row, _ in rows]
+            names += [n for _, inner in rows for n in inner]
+        elif _not_finite(value):
+            out[key] = UNDEFINED
+            names.append(name)
+        else:
+            out[key] = value
+    return out, names

@@ -83,10 +83,28 @@ def test_case(path, tmp_path, monkeypatch):
     problem = json.loads((tmp_path / "OUT" / "results.json").read_text())["problems"][0]
     findings = " ".join(problem["findings"])
     assert not re.search(r"\bnan\b", findings), findings  # no NaN stated as a value
+    printed = _numbers_as_text(problem["results"])
+    assert not printed, printed  # no inf / nan exported as a value
+    if path.stem == "cartesian-singular-inf":  # inf without an overflow: undefined, named
+        assert problem["results"]["Mp_eigenvalues"] == "undefined"
+        assert "Mp_eigenvalues" in findings and 'given as "undefined"' in findings
     if path.stem == "zero-length-links-cartesian":  # undefined, not a claimed property
         assert "M_p is undefined everywhere" in findings and "isotropic at" not in findings
         assert problem["results"]["Mp"].startswith("undefined")
         assert problem["results"]["isotropic"].startswith("does not exist")
+
+
+def _numbers_as_text(value, name: str = "") -> list[str]:
+    """Return the names of results exported as the text of a non-finite number."""
+    if isinstance(value, str):
+        return [name] if value.strip().lower() in ("inf", "-inf", "nan", "+inf") else []
+    if isinstance(value, dict):
+        if set(value) == {"sympy", "latex"}:
+            return [name] if value["sympy"] in ("oo", "-oo", "zoo", "nan") else []
+        return [n for k, v in value.items() for n in _numbers_as_text(v, f"{name}.{k}")]
+    if isinstance(value, list):
+        return [n for i, v in enumerate(value) for n in _numbers_as_text(v, f"{name}[{i}]")]
+    return []
 
 
 def test_a_dollar_in_a_controller_label_renders_in_matplotlib(tmp_path):

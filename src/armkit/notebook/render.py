@@ -234,7 +234,10 @@ def sweep_html(report: Any) -> str:
         + "</tr>" for controller, row in report.summary.items())
     return wrap(f"<h3>Sweep {_esc(report.sweep)}</h3><p>{report.episodes} episodes, "
                 f"{report.computed_runs} runs computed in {report.seconds:.1f} s, "
-                f"{report.store_rows} rows in the store.</p>"
+                f"{report.store_rows} rows in the store; peak memory: coordinator "
+                f"{getattr(report, 'peak_rss_coordinator_mb', 0.0):,.0f} MB, largest worker "
+                f"{max(getattr(report, 'peak_rss_workers_mb', {}).values(), default=0.0):,.0f}"
+                " MB.</p>"
                 f'<div class="table-wrap"><table><thead><tr><th>controller</th>{head}</tr>'
                 f"</thead><tbody>{rows}</tbody></table></div>")
 

@@ -13,6 +13,7 @@ from typing import Literal
 import sympy as sp
 
 from armkit.errors import ModelError, SpecError
+from armkit.model.effort import SYMBOLIC_DYNAMICS_WORK, chain_work, dh_factors, symbolic_joints
 from armkit.model.robot import (
     DHLink,
     PlanarBody,
@@ -35,6 +36,28 @@ DH_KEYS = {"joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "name"
 BODY_KEYS = {"name", "mass", "inertia", "com", "angle"}
 URDF_KEYS = {"name", "gravity", "urdf", "base", "tip", "joints"}
 MAX_JOINTS = 12
+
+
+def _check_dynamics_effort(robot: Table, links: list[DHLink], gravity, tool) -> None:
+    """Refuse DH rows whose symbolic dynamics are over the work limit, before building them.
+
+    The estimate is :func:`armkit.model.effort.chain_work` (term counts, no algebra).
+
+    Raises
+    ------
+    SpecError
+        Located at ``[robot]``, with the estimate and what to change.
+    """
+    factors = dh_factors(links)
+    work = chain_work(factors, gravity, tool)
+    if work <= SYMBOLIC_DYNAMICS_WORK:
+        return
+    raise robot.error(None, (
+        f"the symbolic dynamics of this {len(links)}-joint chain, {symbolic_joints(factors)} "
+        f"of whose rows hold symbols, would take about {work:.2g} term operations (at most "
+        f"{SYMBOLIC_DYNAMICS_WORK:.0e}; each symbolic joint multiplies the work, a symbolic "
+        "alpha most): write numbers in the rows instead of names (a name with a value in "
+        "[params] is still derived symbolically), or make fewer joints symbolic"))
 
 
 def _check_row(row: Table, params, form: str, index: int) -> None:
@@ -94,8 +117,12 @@ def _inertia_tensor(row: Table, names) -> sp.Matrix:
                     "[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] or a 3x3 matrix")
 
 
-def robot_from_spec(spec: Spec) -> Robot:
+def robot_from_spec(spec: Spec, dynamics: bool = False) -> Robot:
     """Build the robot of ``spec``, with its ``[params]`` as numeric values.
+
+    ``dynamics``: the kind derives the robot's dynamics, so DH rows whose symbolic
+    dynamics are over :data:`armkit.model.effort.SYMBOLIC_DYNAMICS_WORK` are refused
+    (estimated from the rows, before the chain is built).
 
     Raises
     ------
@@ -118,7 +145,7 @@ def robot_from_spec(spec: Spec) -> Robot:
     if form == "planar":
         built, inertial = _planar_robot(robot, rows, names, params, name)
     elif form == "dh":
-        built, inertial = _dh_robot(robot, rows, names, params, name)
+        built, inertial = _dh_robot(robot, rows, names, params, name, dynamics)
     else:
         built, inertial = _bodies_robot(spec, robot, rows, names, params, name)
     if not inertial:
@@ -147,8 +174,8 @@ def _planar_robot(robot: Table, rows: list[Table], names, params,
     return with_drive_rows(built, rows, names, form), inertial
 
 
-def _dh_robot(robot: Table, rows: list[Table], names, params,
-              name: str) -> tuple[Robot, bool]:
+def _dh_robot(robot: Table, rows: list[Table], names, params, name: str,
+              dynamics: bool = False) -> tuple[Robot, bool]:
     """Build a ``[[robot.dh]]`` chain; also say whether every row states its mass."""
     form = "dh"
     gravity = robot.expr_vector("gravity", names, [0, 0, 0], length=3)
@@ -164,6 +191,8 @@ def _dh_robot(robot: Table, rows: list[Table], names, params,
                                row.expr("theta", names, 0), row.expr("mass", names, 1),
                                tuple(row.expr_vector("com", names, [0, 0, 0], length=3)),
                                _inertia_tensor(row, names)))
+    if dynamics:
+        _check_dynamics_effort(robot, dh_links, gravity, tool)
     built = _wrap(robot, form, lambda: dh_chain(dh_links, tool=tool, gravity=gravity,
                                                 params=params, name=name))
     return with_drive_rows(built, rows, names, form), inertial

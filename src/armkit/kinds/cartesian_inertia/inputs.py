@@ -142,7 +142,7 @@ def read(spec: Spec) -> CartesianInertiaInputs:
     SpecError
         Located at the offending key.
     """
-    robot = robot_from_spec(spec)
+    robot = robot_from_spec(spec, dynamics=True)
     if not robot.inertial:
         raise spec.error(("robot",), "cartesian-inertia needs the mass (and inertia) of every "
                          "link or body")

@@ -80,7 +80,7 @@ def read(spec: Spec) -> CollisionInputs:
     """
     check_sections(spec, NAME, ("trajectory", "gains", "contact", "observer", "model",
                                 "noise", "simulate"))
-    robot = robot_from_spec(spec)
+    robot = robot_from_spec(spec, dynamics=True)
     if not robot.inertial:
         raise spec.error(("robot",), f"kind {NAME!r} needs mass (and com, inertia) for every "
                          "link")

@@ -321,7 +321,7 @@ def read(spec: Spec) -> ConstrainedInputs:
     """
     cons = spec.table("constraints", required=True)
     cons.check_keys(CONSTRAINT_KEYS)
-    robot = robot_from_spec(spec) if "robot" in spec.data else None
+    robot = robot_from_spec(spec, dynamics=True) if "robot" in spec.data else None
     n = _joint_count(cons, robot)
     q = joint_symbols(n)[0]
     names = spec.names(**{s.name: s for s in q})

@@ -79,7 +79,7 @@ def read(spec: Spec) -> DynamicsInputs:
         Located at the offending key, e.g. ``[evaluate]`` when the evaluation needs
         numeric values for parameters that ``[params]`` does not give.
     """
-    robot = robot_from_spec(spec)
+    robot = robot_from_spec(spec, dynamics=True)
     if not robot.inertial:
         raise spec.error(("robot",), "kind 'dynamics' needs mass (and com, inertia) for "
                          "every link")

@@ -114,7 +114,7 @@ def read(spec: Spec) -> IdentificationInputs:
     SpecError
         Located at the offending key.
     """
-    robot = robot_from_spec(spec)
+    robot = robot_from_spec(spec, dynamics=True)
     if not robot.inertial:
         raise spec.error(("robot",), f"kind {NAME!r} needs mass (and com, inertia) for "
                          "every link")

@@ -104,7 +104,7 @@ def read(spec: Spec) -> RegulationInputs:
         At ``FILE:LINE`` of the first bad value.
     """
     check_sections(spec, NAME, ("control", "model", "simulate"))
-    robot = robot_from_spec(spec)
+    robot = robot_from_spec(spec, dynamics=True)
     if not robot.inertial:
         raise spec.error(("robot",), f"kind {NAME!r} needs mass (and com, inertia) for every "
                          "link")

@@ -204,7 +204,7 @@ def read(spec: Spec) -> TrackingInputs:
         At ``FILE:LINE`` of the first bad value.
     """
     spec, arm = _with_anthropometry(spec)
-    robot = robot_from_spec(spec)
+    robot = robot_from_spec(spec, dynamics=True)
     if not robot.inertial:
         raise spec.error(("robot",), "kind 'tracking-comparison' needs mass (and com, "
                          "inertia) for every link")
