@@ -36,9 +36,10 @@ import sympy as sp
 from armkit.model.robot import DHLink, Robot, dh_transform
 
 SYMBOLIC_DYNAMICS_WORK = 1e5
-"""Largest work estimate that ``read`` accepts: about two minutes of solving at the
-measured ~1.2 ms per unit (docs/hostile-input.md). Three fully symbolic revolute joints
-(a, d, alpha, mass) are 5.7e4, four 1.9e6; twelve are 6e16."""
+"""Largest work estimate that ``read`` accepts: a few minutes of solving at the measured
+1.2-2.2 ms of CPU per unit (docs/hostile-input.md: 5 joints with symbolic a, d and masses,
+9.5e4, were solved in 208 s of CPU). Three fully symbolic revolute joints (a, d, alpha,
+mass) are 5.7e4, four 1.9e6; twelve are 6e16."""
 
 _ROTATE_Z = ((1, 1, 0, 0), (1, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))
 _SLIDE_Z = ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 1), (0, 0, 0, 1))

@@ -145,7 +145,11 @@ def _run_local(store: SweepStore, sweep: str, scenario: Scenario, chunks: Iterat
                     queued = retry.pop(0) if retry else next(chunks, None)
                     if queued is None:
                         break
-                    futures[pool.submit(run_chunk, scenario, queued)] = queued
+                    try:
+                        futures[pool.submit(run_chunk, scenario, queued)] = queued
+                    except BrokenProcessPool:  # a worker died: this chunk is not lost
+                        retry.insert(0, queued)
+                        raise
                 if not futures:
                     break
                 finished, _ = wait(futures, return_when=FIRST_COMPLETED)
@@ -341,6 +345,11 @@ def run_sweep(scenario: Scenario, store: SweepStore, *, episodes: int, source: s
             else:
                 raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
         seconds = time.perf_counter() - start
+        missing = sum(episodes - store.count(sweep, c.name, episodes)
+                      for c in scenario.controllers)
+        if missing:  # never report a sweep complete that is not
+            raise SweepError(f"{missing} episode runs are missing from the store after the "
+                             "run (rerun with --resume to compute them)")
         summary = summarize(store, sweep, scenario, episodes)
         coordinator = peak_rss_mb()
         store.record_peaks(run, coordinator, max(tally.peaks.values(), default=None),
