@@ -42,3 +42,23 @@ def test_the_schema_refuses_a_problem_without_its_status():
                              "quick": False, "figures": []}]}
     with pytest.raises(jsonschema.ValidationError, match="status"):
         jsonschema.validate(payload, SCHEMA)
+
+
+def test_non_finite_results_are_undefined_never_numbers():
+    """inf, nan and SymPy's oo/zoo become "undefined"; finite values and words stay."""
+    import numpy as np
+    import sympy as sp
+
+    from armkit.results import ProblemResult, mark_non_finite
+
+    results = {"ok": np.array([1.0, 2.0]), "eig": np.array([0.3, np.inf]), "n": 3,
+               "word": "inf-norm", "flag": True, "sym": sp.oo, "zoo": sp.zoo / 2,
+               "expr": sp.Symbol("a") + 1, "rows": [{"x": 1.0, "y": float("nan")}],
+               "nested": {"deep": {"v": [1.0, -np.inf]}, "w": 2.5}}
+    marked, names = mark_non_finite(results)
+    assert names == ["eig", "sym", "zoo", "rows[0].y", "nested.deep.v"]
+    assert marked["eig"] == marked["sym"] == marked["rows"][0]["y"] == "undefined"
+    assert marked["nested"] == {"deep": {"v": "undefined"}, "w": 2.5}
+    assert marked["ok"] is results["ok"] and marked["expr"] == results["expr"]
+    exported = json.dumps(ProblemResult("p", "k", "t", "s", results=marked).to_json())
+    assert '"inf"' not in exported and '"nan"' not in exported and "Infinity" not in exported
