@@ -3,7 +3,8 @@
 Each case file states in its first comment lines what it is (``# hostile case:``), the
 exit status expected of ``check`` (``# expect: 0`` or ``2``) and, when ``check`` accepts
 but ``solve`` must refuse, ``# solve-expect: 2``; optionally a pattern the one error line
-must match (``# match:``) and ``# solve: no`` when only ``check`` runs (a long solve is
+must match (``# match:``), ``# slow: yes`` for a case over ~2 s (skipped by
+``make test-fast``) and ``# solve: no`` when only ``check`` runs (a long solve is
 covered by a direct test instead). Every case: exit 0 or 2, no traceback, no "internal
 failure", one ``error:`` line when refused; a refused case writes nothing; a solved case
 writes a report with no script, no ``javascript:`` link and no ``href`` from user text.
@@ -25,7 +26,7 @@ def header(path: Path) -> dict[str, str]:
     """Return the ``# key: value`` lines at the top of a case file."""
     found = {}
     for line in path.read_text(encoding="utf-8").splitlines():
-        match = re.match(r"#\s*(hostile case|expect|solve-expect|match|solve):\s*(.*)$",
+        match = re.match(r"#\s*(hostile case|expect|solve-expect|match|solve|slow):\s*(.*)$",
                          line)
         if not match:
             break
@@ -46,7 +47,9 @@ def _clean(status: int, err: str) -> list[str]:
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
+@pytest.mark.parametrize("path", [
+    pytest.param(p, marks=pytest.mark.slow) if header(p).get("slow") == "yes" else p
+    for p in CASES], ids=[p.stem for p in CASES])
 def test_case(path, tmp_path, monkeypatch):
     info = header(path)
     expect = int(info["expect"])
