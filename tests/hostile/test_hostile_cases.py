@@ -3,7 +3,8 @@
 Each case file states in its first comment lines what it is (``# hostile case:``), the
 exit status expected of ``check`` (``# expect: 0`` or ``2``) and, when ``check`` accepts
 but ``solve`` must refuse, ``# solve-expect: 2``; optionally a pattern the one error line
-must match (``# match:``) and ``# solve: no`` when only ``check`` runs (a long solve is
+must match (``# match:``), ``# slow: yes`` for a case over ~2 s (skipped by
+``make test-fast``) and ``# solve: no`` when only ``check`` runs (a long solve is
 covered by a direct test instead). Every case: exit 0 or 2, no traceback, no "internal
 failure", one ``error:`` line when refused; a refused case writes nothing; a solved case
 writes a report with no script, no ``javascript:`` link and no ``href`` from user text.
@@ -25,7 +26,7 @@ def header(path: Path) -> dict[str, str]:
     """Return the ``# key: value`` lines at the top of a case file."""
     found = {}
     for line in path.read_text(encoding="utf-8").splitlines():
-        match = re.match(r"#\s*(hostile case|expect|solve-expect|match|solve):\s*(.*)$",
+        match = re.match(r"#\s*(hostile case|expect|solve-expect|match|solve|slow):\s*(.*)$",
                          line)
         if not match:
             break
@@ -46,7 +47,9 @@ def _clean(status: int, err: str) -> list[str]:
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
+@pytest.mark.parametrize("path", [
+    pytest.param(p, marks=pytest.mark.slow) if header(p).get("slow") == "yes" else p
+    for p in CASES], ids=[p.stem for p in CASES])
 def test_case(path, tmp_path, monkeypatch):
     info = header(path)
     expect = int(info["expect"])
@@ -83,10 +86,28 @@ def test_case(path, tmp_path, monkeypatch):
     problem = json.loads((tmp_path / "OUT" / "results.json").read_text())["problems"][0]
     findings = " ".join(problem["findings"])
     assert not re.search(r"\bnan\b", findings), findings  # no NaN stated as a value
+    printed = _numbers_as_text(problem["results"])
+    assert not printed, printed  # no inf / nan exported as a value
+    if path.stem == "cartesian-singular-inf":  # inf without an overflow: undefined, named
+        assert problem["results"]["Mp_eigenvalues"] == "undefined"
+        assert "Mp_eigenvalues" in findings and 'given as "undefined"' in findings
     if path.stem == "zero-length-links-cartesian":  # undefined, not a claimed property
         assert "M_p is undefined everywhere" in findings and "isotropic at" not in findings
         assert problem["results"]["Mp"].startswith("undefined")
         assert problem["results"]["isotropic"].startswith("does not exist")
+
+
+def _numbers_as_text(value, name: str = "") -> list[str]:
+    """Return the names of results exported as the text of a non-finite number."""
+    if isinstance(value, str):
+        return [name] if value.strip().lower() in ("inf", "-inf", "nan", "+inf") else []
+    if isinstance(value, dict):
+        if set(value) == {"sympy", "latex"}:
+            return [name] if value["sympy"] in ("oo", "-oo", "zoo", "nan") else []
+        return [n for k, v in value.items() for n in _numbers_as_text(v, f"{name}.{k}")]
+    if isinstance(value, list):
+        return [n for i, v in enumerate(value) for n in _numbers_as_text(v, f"{name}[{i}]")]
+    return []
 
 
 def test_a_dollar_in_a_controller_label_renders_in_matplotlib(tmp_path):
