@@ -4,11 +4,16 @@
 
 Each law runs alone over the same episodes (chunks of 2,500 in W worker processes), so
 its wall time and episode-steps per second are its own, measured in the same run as the
-table. Prints the ranking (Wilson intervals for rates, bootstrap for means), the
-aggregates and the failure modes, and saves the statuses (``--save FILE.npz``).
+table (and per CPU-second of the workers, with the load average). Prints the ranking
+(Wilson intervals for rates, bootstrap for means), the aggregates and the failure modes,
+and saves the statuses (``--save FILE.npz``). Episodes whose goal is covered by the
+obstacle (:func:`armkit.sim.avoidance.feasibility.goal_covered`, decided from the
+geometry before simulating) are counted, and success and stuck are also given over the
+feasible episodes only.
 """
 
 import argparse
+import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -16,7 +21,9 @@ import numpy as np
 
 from armkit import load_spec
 from armkit.kinds.obstacle_avoidance import read_scenario
-from armkit.sim.avoidance import EpisodeMetrics, aggregate, simulate_batch
+from armkit.sim.avoidance import EpisodeMetrics, aggregate, sample_obstacles, simulate_batch
+from armkit.sim.avoidance.feasibility import goal_covered
+from armkit.sim.avoidance.metrics import STUCK, SUCCESS
 from armkit.sim.avoidance.ranking import failure_modes, format_ranking, rank
 
 _SCENARIO = {}
@@ -27,7 +34,9 @@ def _chunk(args):
     if spec not in _SCENARIO:
         _SCENARIO[spec] = read_scenario(load_spec(spec))
     scenario = _SCENARIO[spec]
-    return simulate_batch(scenario, scenario.controller(name), np.arange(start, stop))
+    cpu = time.process_time()
+    metrics = simulate_batch(scenario, scenario.controller(name), np.arange(start, stop))
+    return metrics, time.process_time() - cpu
 
 
 def _concat(parts):
@@ -48,25 +57,40 @@ def main():
     names = [c.name for c in scenario.controllers]
     if args.only:
         names = [n for n in names if n in args.only.split(",")]
+    obstacles = sample_obstacles(scenario, np.arange(args.episodes))
+    simulated = ~obstacles.excluded
+    covered = goal_covered(np.array(scenario.task.B), scenario.task.tolerance,
+                           obstacles.center, obstacles.radius) & simulated
+    feasible = simulated & ~covered
+    print(f"{simulated.sum()} simulated, {(~simulated).sum()} excluded; {covered.sum()} of "
+          f"the simulated are infeasible (the obstacle covers B's tolerance disc)")
     everything, lines = {}, []
     with ProcessPoolExecutor(args.workers) as pool:
-        list(pool.map(_chunk, [(args.spec, names[0], 0, 2)] * args.workers))  # warm up
+        for name in names:   # warm up (imports, numba caches) outside the timed runs
+            list(pool.map(_chunk, [(args.spec, name, 0, 2)] * args.workers))
         for name in names:
             tasks = [(args.spec, name, s, min(s + args.chunk, args.episodes))
                      for s in range(0, args.episodes, args.chunk)]
+            load = os.getloadavg()[0]
             start = time.perf_counter()
-            metrics = _concat(list(pool.map(_chunk, tasks)))
+            parts = list(pool.map(_chunk, tasks))
             wall = time.perf_counter() - start
+            metrics = _concat([m for m, _ in parts])
+            cpu = sum(c for _, c in parts)
             steps = float(np.nansum(metrics.end_time) / scenario.dt)
             everything[name] = metrics
             a = aggregate(metrics)
-            lines.append(f"| {name} | {a['success_rate']:.1%} | {a['collision_rate']:.1%} | "
-                         f"{a['stuck_rate']:.1%} | {a['path_error_rms']:.4f} | "
-                         f"{a['max_dq_jump_mean']:.3f} | {wall:.0f} s | {steps:,.0f} | "
-                         f"{steps / wall:,.0f} /s |")
+            ok = np.mean(metrics.status[feasible] == SUCCESS)
+            stuck = np.mean(metrics.status[feasible] == STUCK)
+            lines.append(f"| {name} | {a['success_rate']:.1%} | {ok:.1%} | "
+                         f"{a['collision_rate']:.1%} | {a['stuck_rate']:.1%} | {stuck:.1%} | "
+                         f"{a['path_error_rms']:.4f} | {a['max_dq_jump_mean']:.3f} | "
+                         f"{wall:.0f} s | {steps:,.0f} | {steps / wall:,.0f} /s | "
+                         f"{steps / cpu:,.0f} | {load:.1f}-{os.getloadavg()[0]:.1f} |")
             print(lines[-1], flush=True)
-    print("\n| law | success | collision | stuck | path err rms [m] | mean largest dq jump "
-          "[rad/s] | wall | episode-steps | episode-steps/s |\n|" + "---|" * 9)
+    print("\n| law | success | success (feasible) | collision | stuck | stuck (feasible) | "
+          "path err rms [m] | mean largest dq jump [rad/s] | wall | episode-steps | "
+          "episode-steps/s | per CPU-second | load |\n|" + "---|" * 13)
     print("\n".join(lines))
     table = format_ranking(rank(everything))
     print("\n| " + " | ".join(table[0]) + " |\n|" + "---|" * len(table[0]))

@@ -22,18 +22,28 @@ def brute_force(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, prev
     """Every candidate of the documented set and its cost, from the formulas (NumPy)."""
     eps, d_safe, step, steps = params[0], params[1], params[2], int(params[3])
     w_b, w_v, w_u, w_jump, reach = params[9:14]
+    escape_after, dt, progress, search, floor = params[15:20]
     P = chain_points(q, lengths)
+    # the goal-aware margins: arriving at B needs a clearance of about the gap g
+    gap = np.linalg.norm(B - center) - radius
+    if known and gap >= 2.0 * floor * eps:
+        eps, d_safe = min(eps, gap / 2), min(d_safe, max(gap, min(eps, gap / 2)))
+    # a stall: no progress of `progress` since the best distance for escape_after
+    distance = np.linalg.norm(P[-1] - B)
+    idle = 0.0 if distance < state[3] - progress else state[4] + dt
+    stalled = escape_after > 0.0 and idle >= escape_after
+    wide = search if stalled else 1.0
     J = end_effector_jacobian(P)
     J_pinv = J.T @ np.linalg.inv(J @ J.T + 1e-4 * np.eye(2))
     z = np.cross(J[0], J[1])
     z = z / np.linalg.norm(z)
     r = v_d + Kp @ (p_d - P[-1])
-    low = 0.0 if params[14] == 1.0 else -params[7]
+    low = 0.0 if params[14] == 1.0 and not stalled else -params[7]
     out = []
     for ga in GRID:
         for gc in GRID:
-            a = np.clip(state[0] + ga * params[4], low, params[7])
-            c = np.clip(state[2] + gc * params[6], -params[8], params[8])
+            a = np.clip(state[0] + ga * params[4] * wide, low, params[7])
+            c = np.clip(state[2] + gc * params[6] * wide, -params[8], params[8])
             dq = J_pinv @ (r + a * Kp @ u_perp) + c * z
             dq = dq / max(1.0, np.max(np.abs(dq) / dq_max))
             cost = w_u * (a * a + c * c) + w_jump * np.sum((dq - prev_dq) ** 2)
@@ -74,13 +84,17 @@ def test_the_chosen_velocity_is_the_cheapest_candidate():
     radius = rng.uniform(0.1, 0.25, m)
     known = rng.random(m) < 0.8
     prev_dq = 0.3 * rng.standard_normal((m, 3))
-    state = np.column_stack((rng.uniform(0.0, 0.3, m), np.ones(m), rng.uniform(-0.5, 0.5, m)))
+    # some near B (the margins shrink), some stalled (the wider search), some progressing
+    center[:4] = B + rng.uniform(0.15, 0.35, (4, 1)) * rng.standard_normal((4, 2))
+    best = np.linalg.norm(p - B, axis=-1) + rng.choice([-0.05, 0.05], m)
+    state = np.column_stack((rng.uniform(0.0, 0.3, m), np.ones(m), rng.uniform(-0.5, 0.5, m),
+                             best, rng.uniform(0.0, 1.0, m)))
     for look, side in ((0.0, 1.0), (2.0, 0.0)):
         params = np.array([0.05, 0.15, 0.25, 4, 0.005, 0.0, 0.02, 0.6, 1.0, 1e3, look, 1e-3,
-                           0.1, 1.3, side])
-        dq, _, cost, _ = predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius,
-                                           known, np.zeros((m, 3)), prev_dq, state, dq_max,
-                                           params)
+                           0.1, 1.3, side, 0.5, 0.01, 0.01, 4.0, 0.2])
+        dq, new_state, cost, _ = predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center,
+                                                   radius, known, np.zeros((m, 3)), prev_dq,
+                                                   state, dq_max, params)
         for i in range(m):
             candidates = brute_force(q[i], lengths, p_d[i], v_d[i], B, u_perp, Kp, center[i],
                                      radius[i], known[i], prev_dq[i], state[i], dq_max, params)
@@ -90,3 +104,7 @@ def test_the_chosen_velocity_is_the_cheapest_candidate():
             # the command is (one of) the cheapest candidate(s)
             ties = [d for c, d in candidates if np.isclose(c, best, rtol=1e-9, atol=1e-12)]
             assert any(np.allclose(dq[i], d, atol=1e-12) for d in ties)
+        # the stall memory: the idle time grows by dt unless the distance shrank
+        distance = np.linalg.norm(p - B, axis=-1)
+        idle = np.where(distance < state[:, 3] - 0.01, 0.0, state[:, 4] + 0.01)
+        np.testing.assert_allclose(new_state[:, 4], idle, atol=1e-15)

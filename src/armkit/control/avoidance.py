@@ -115,6 +115,9 @@ class AvoidanceController:
         term grows [m].
     manipulability : float
         ``neo``: weight of the manipulability gradient in the cost [1/s].
+    escape : float
+        ``predictive``: time without progress towards B [s] after which the law escapes
+        (wider self-motion search, both sides, margins that let it reach B); 0 = never.
     """
 
     scheme: Scheme
@@ -135,6 +138,7 @@ class AvoidanceController:
     look: float = 0.0
     look_reach: float = 1.3
     manipulability: float = 0.0
+    escape: float = 0.5
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -160,6 +164,8 @@ class Context(NamedTuple):
         Command of the previous sample [rad/s].
     state : ndarray, shape (m, STATE_SIZE)
         The law's memory (zeros at the start).
+    dt : float
+        Sample period [s] (the predictive law's stall timer; 0 turns its escape off).
     """
 
     q: np.ndarray
@@ -171,6 +177,7 @@ class Context(NamedTuple):
     known: np.ndarray
     prev_dq: np.ndarray
     state: np.ndarray
+    dt: float = 0.0
 
 
 class Command(NamedTuple):
@@ -388,6 +395,15 @@ def compute_command(controller: AvoidanceController, J: np.ndarray, p: np.ndarra
     -------
     Command
     """
+    if controller.scheme == "predictive":
+        if context is None:
+            raise ModelError("the predictive law needs the arm's state (a Context)")
+        n = J.shape[-1]
+        # its self-motion direction needs the clearance gradient only for n != 3
+        gradient = (soft_clearance(links, controller.smoothing)[1] if n != 3
+                    else np.zeros(J.shape[:-2] + (n,)))
+        return _predictive(controller, p_desired, v_desired, gradient,
+                           np.broadcast_to(np.asarray(dq_max, dtype=float), (n,)), context)
     clearance = select_critical(links)
     if controller.scheme != "switching":
         H_soft, gradient_soft = soft_clearance(links, controller.smoothing)
@@ -412,13 +428,9 @@ def compute_command(controller: AvoidanceController, J: np.ndarray, p: np.ndarra
         dq = dq_track + lam[..., None] * (dq_prio - dq_track)
     elif scheme == "cbf-qp":
         dq, mode = barrier_qp(controller, J, dq_track, links, controller.constraints)
-    elif scheme in ("predictive", "neo"):
+    elif scheme == "neo":
         if context is None:
             raise ModelError(f"the {scheme} law needs the arm's state (a Context)")
-        if scheme == "predictive":
-            return _predictive(controller, p_desired, v_desired, clearance.gradient,
-                               np.broadcast_to(np.asarray(dq_max, dtype=float), J.shape[-1:]),
-                               context)
         dq, mode = _neo(controller, J, reference, links, context)
     else:
         raise ModelError(f"unknown scheme {scheme!r} (expected one of {SCHEMES})")
@@ -446,7 +458,8 @@ def _predictive(controller: AvoidanceController, p_desired: np.ndarray,
     w_barrier, w_effort, w_jump = PREDICTIVE_WEIGHTS
     params = np.array([c.epsilon, c.activation, c.horizon / c.horizon_steps, c.horizon_steps,
                        *PREDICTIVE_STEPS, w_barrier, c.look, w_effort, w_jump, reach,
-                       float(("free", "base", "away").index(c.side))])
+                       float(("free", "base", "away").index(c.side)), c.escape,
+                       float(context.dt), *PREDICTIVE_ESCAPE])
     m = context.q.shape[0]
     dq, state, _, mode = predictive_kernel(
         np.ascontiguousarray(context.q, dtype=float), np.asarray(context.lengths, float),
@@ -466,3 +479,7 @@ PREDICTIVE_STEPS = (0.005, 0.0, 0.02, 0.6, 1.0)
 the bounds a_max [m] of the sideways offset of the reference, c_max [rad/s]."""
 PREDICTIVE_WEIGHTS = (1e3, 1e-3, 0.1)
 """``predictive``: weights w_barrier, w_effort [m²s²], w_jump [m²s²/rad²] of the cost."""
+PREDICTIVE_ESCAPE = (0.01, 4.0, 0.2)
+"""``predictive``: the progress [m] that resets the stall timer, the factor of the
+parameter steps while stalled, and (as a fraction of epsilon) the gap between B and the
+estimated obstacle below which the margins are not lowered (:func:`goal_margins`)."""

@@ -40,10 +40,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-STATE_SIZE = 3
-"""Length of the law's memory per episode: the parameters a and c chosen last, and a
-flag set after the first sample (no jump cost at the start, when there is no previous
-command)."""
+STATE_SIZE = 5
+"""Length of the law's memory per episode: the parameters a and c chosen last, a flag
+set after the first sample (no jump cost at the start, when there is no previous
+command), the end effector's best distance to B so far [m] and the time without
+progress [s]."""
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -61,7 +62,11 @@ def _points(q, dq, tau, lengths, out):  # pragma: no cover
 
 @numba.njit(cache=True, error_model="numpy")
 def _clearance(P, cx, cy, r):  # pragma: no cover
-    """Smallest distance of the chain's segments to the disc (cx, cy, r) [m]."""
+    """Smallest distance of the chain's segments to the disc (cx, cy, r) [m].
+
+    The minimum is taken over squared distances, then one square root: the same value
+    as the minimum of the per-segment distances (both operations are monotonic).
+    """
     n = P.shape[0] - 1
     best = np.inf
     for k in range(n):
@@ -71,8 +76,8 @@ def _clearance(P, cx, cy, r):  # pragma: no cover
         u = ((cx - ax) * ex + (cy - ay) * ey) / den if den > 0.0 else 0.0
         u = min(max(u, 0.0), 1.0)
         dx, dy = ax + u * ex - cx, ay + u * ey - cy
-        best = min(best, np.sqrt(dx * dx + dy * dy) - r)
-    return best
+        best = min(best, dx * dx + dy * dy)
+    return np.sqrt(best) - r
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -107,14 +112,17 @@ def candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, out):  # pragma: no c
 
 @numba.njit(cache=True, error_model="numpy")
 def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, started, a, c,
-                 params, P, W, bound):  # pragma: no cover
+                 params, P, W, bound, C0, S0, epsilon, d_safe):  # pragma: no cover
     """Cost of holding ``dq`` over the horizon (see the module); ``P``, ``W`` are scratch.
 
-    The absolute link angles advance by rotations (one cosine and sine per link and
-    candidate). All terms are non-negative, so the sum stops (returning a value above
-    ``bound``) as soon as it exceeds ``bound``: the cheapest candidate is unchanged.
+    ``C0``, ``S0`` are the cosines and sines of the absolute link angles at q (the same
+    for every candidate); the angles advance by rotations (one cosine and sine per link
+    and candidate). ``epsilon`` and ``d_safe`` are this sample's margins (the escape may
+    lower them). All terms are non-negative and the constraint's penalty only grows with
+    the rollout, so the sum stops (returning a value above ``bound``) as soon as the cost
+    so far plus the penalty so far exceeds ``bound``: the cheapest candidate is unchanged.
     """
-    epsilon, d_safe, step, steps = params[0], params[1], params[2], int(params[3])
+    step, steps = params[2], int(params[3])
     w_b, w_v, w_u, w_jump, reach = params[9], params[10], params[11], params[12], params[13]
     n = lengths.shape[0]
     speed = np.hypot(v_d[0], v_d[1])
@@ -126,19 +134,18 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, st
         for j in range(n):
             cost += w_jump * (dq[j] - prev_dq[j]) ** 2
     cth, sth, cw, sw = W[0], W[1], W[2], W[3]
-    theta = 0.0
     omega = 0.0
     for k in range(n):
-        theta += q[k]
         omega += dq[k]
-        cth[k], sth[k] = np.cos(theta), np.sin(theta)
+        cth[k], sth[k] = C0[k], S0[k]
         cw[k], sw[k] = np.cos(step * omega), np.sin(step * omega)
     lowest = np.inf
+    penalty = 0.0
     P[0, 0] = 0.0
     P[0, 1] = 0.0
     for i in range(1, steps + 1):
-        if cost > bound:
-            return cost
+        if cost + penalty > bound:
+            return cost + penalty
         for k in range(n):
             ck = cth[k] * cw[k] - sth[k] * sw[k]
             sth[k] = sth[k] * cw[k] + cth[k] * sw[k]
@@ -156,14 +163,16 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, st
             lowest = min(lowest, H)
             if H < d_safe:
                 cost += w_b * (d_safe - H) ** 2
-    if lowest < epsilon:
-        cost += 1e6 * (1.0 + epsilon - lowest)
-    return cost
+            if lowest < epsilon:
+                penalty = 1e6 * (1.0 + epsilon - lowest)
+    return cost + penalty
 
 
 PARAMS = ("epsilon", "d_safe", "step", "steps", "delta_a", "unused", "delta_c", "a_max",
-          "c_max", "w_barrier", "w_look", "w_effort", "w_jump", "look_reach", "side")
-"""Order of the entries of the kernel's parameter vector (side: 0 free, 1 base, 2 away)."""
+          "c_max", "w_barrier", "w_look", "w_effort", "w_jump", "look_reach", "side",
+          "escape_after", "dt", "progress", "escape_search", "margin_floor")
+"""Order of the entries of the kernel's parameter vector (side: 0 free, 1 base, 2 away;
+escape_after [s] = 0 turns the escape off)."""
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -212,14 +221,52 @@ def _frame(q, lengths, p_d, v_d, Kp, gradient, P, J, Jp, r, z, g):  # pragma: no
 
 
 @numba.njit(cache=True, error_model="numpy")
+def goal_margins(B, center, radius, known, epsilon, d_safe, floor):  # pragma: no cover
+    """Margins (epsilon, d_safe) that let the end effector reach B beside the estimate.
+
+    With g = |B - c| - R the estimated gap between B and the obstacle, arriving at B
+    needs a clearance of about g: epsilon becomes min(epsilon, g / 2) and d_safe
+    min(d_safe, max(g, epsilon)). Unchanged if no obstacle is known or if g < 2 ``floor``
+    (B is on or inside the estimated obstacle: approaching it would not help).
+    """
+    if not known:
+        return epsilon, d_safe
+    gap = np.hypot(B[0] - center[0], B[1] - center[1]) - radius
+    if gap < 2.0 * floor:
+        return epsilon, d_safe
+    eps = min(epsilon, 0.5 * gap)
+    return eps, min(d_safe, max(gap, eps))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _progress(state, p, B, dt, progress, escape_after):  # pragma: no cover
+    """Update the stall memory (best distance to B, idle time); return whether stalled."""
+    distance = np.hypot(p[0] - B[0], p[1] - B[1])
+    if state[1] == 0.0 or distance < state[3] - progress:
+        state[3], state[4] = distance, 0.0
+    else:
+        state[4] += dt
+    return state[4] >= escape_after and escape_after > 0.0
+
+
+@numba.njit(cache=True, error_model="numpy")
 def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, gradient,
                       prev_dq, state, dq_max, params):  # pragma: no cover
-    """Choose every episode's command; returns (dq, state, cost, mode)."""
+    """Choose every episode's command; returns (dq, state, cost, mode).
+
+    ``state`` (m, STATE_SIZE): a, started, c, best distance to B, time without progress.
+    While the distance to B has not shrunk by ``progress`` for ``escape_after`` seconds
+    (a stall) the law escapes: the steps of both parameters grow by ``escape_search`` and
+    both sides of the path are allowed, until the distance shrinks again. The margins
+    are always those of :func:`goal_margins`.
+    """
     m, n = q.shape
     delta = params[4:7]
     a_max, c_max, side = params[7], params[8], params[14]
+    escape_after, dt, progress = params[15], params[16], params[17]
+    search, floor = params[18], params[19]
     out = np.zeros((m, n))
-    new_state = np.zeros((m, 3))
+    new_state = state.copy()
     best_cost = np.full(m, np.inf)
     mode = np.zeros(m, dtype=np.bool_)
     P = np.empty((n + 1, 2))
@@ -230,10 +277,19 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
     W = np.empty((4, n))
     J = np.empty((2, n))
     g = np.empty(n)
+    C0 = np.empty(n)
+    S0 = np.empty(n)
     for i in range(m):
         _frame(q[i], lengths, p_d[i], v_d[i], Kp, gradient[i], P, J, Jp, r, z, g)
+        stalled = _progress(new_state[i], P[n], B, dt, progress, escape_after) and known[i]
+        theta = 0.0
+        for k in range(n):
+            theta += q[i, k]
+            C0[k], S0[k] = np.cos(theta), np.sin(theta)
+        epsilon, d_safe = goal_margins(B, center[i], radius[i], known[i], params[0],
+                                       params[1], floor * params[0])
         low, high = -a_max, a_max
-        if side == 1.0:      # "base": only towards the base's side of the path
+        if side == 1.0 and not stalled:   # "base": only towards the base's side of the path
             low = 0.0
         elif side == 2.0 and known[i]:   # "away": away from the estimated centre
             offset = (center[i, 0] - B[0]) * u_perp[0] + (center[i, 1] - B[1]) * u_perp[1]
@@ -241,16 +297,17 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
                 high = 0.0
             else:
                 low = 0.0
+        wide = search if stalled else 1.0
         for kk in range(25):   # the grid around the previous choice: steps 0, +-1, +-4
             k = (kk + 12) % 25    # the previous choice first: a tight bound early
-            a = state[i, 0] + _GRID[k // 5] * delta[0]
-            c = state[i, 2] + _GRID[k % 5] * delta[2]
+            a = state[i, 0] + _GRID[k // 5] * delta[0] * wide
+            c = state[i, 2] + _GRID[k % 5] * delta[2] * wide
             a = min(max(a, low), high)
             c = min(max(c, -c_max), c_max)
             candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, dq)
             cost = rollout_cost(q[i], dq, lengths, p_d[i], v_d[i], B, center[i], radius[i],
                                 known[i], prev_dq[i], state[i, 1] > 0.0, a, c, params, P,
-                                W, best_cost[i])
+                                W, best_cost[i], C0, S0, epsilon, d_safe)
             if cost < best_cost[i]:
                 best_cost[i] = cost
                 out[i] = dq

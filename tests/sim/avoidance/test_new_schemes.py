@@ -113,3 +113,46 @@ def test_predictive_needs_the_arm_state():
     with pytest.raises(ModelError, match="Context"):
         compute_command(AvoidanceController("predictive"), end_effector_jacobian(P),
                         P[:, -1], P[:, -1], np.zeros((1, 2)), links, 2.0)
+
+
+@pytest.mark.slow
+def test_escape_changes_nothing_when_no_obstacle_is_known(builtin):
+    """The stall escape acts only with an obstacle known: unseen, the bits are identical."""
+    law = builtin.controller("predictive")
+    assert law.escape > 0.0
+    unseen = obstacle((-0.3, -2.6), 0.2)
+    a = simulate_episode(builtin, law, 3, unseen)[0]
+    b = simulate_episode(builtin, replace(law, escape=0.0), 3, unseen)[0]
+    assert not a.sensed[0]
+    for name in METRICS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_goal_margins_shrink_only_next_to_the_goal():
+    """The margins drop to what arriving at B needs only when the estimate is near B."""
+    from armkit.control.predictive import goal_margins
+
+    B = np.array([-2.0, 1.5])
+    eps, d_safe, floor = 0.05, 0.15, 0.01
+    far = goal_margins(B, np.array([0.0, 1.5]), 0.2, True, eps, d_safe, floor)
+    assert far == (eps, d_safe)
+    unknown = goal_margins(B, B + [0.1, 0.0], 0.07, False, eps, d_safe, floor)
+    assert unknown == (eps, d_safe)
+    # gap 0.04 m: epsilon 0.02 m (half the gap), d_safe the gap
+    near = goal_margins(B, B + [0.3, 0.0], 0.26, True, eps, d_safe, floor)
+    np.testing.assert_allclose(near, (0.02, 0.04))
+    # B inside the estimate (gap < 2 floor): approaching would not help, unchanged
+    inside = goal_margins(B, B + [0.1, 0.0], 0.2, True, eps, d_safe, floor)
+    assert inside == (eps, d_safe)
+
+
+def test_goal_covered_is_decided_from_the_geometry():
+    """An obstacle covering B's tolerance disc makes an episode infeasible (k obstacles too)."""
+    from armkit.sim.avoidance.feasibility import goal_covered
+
+    B = np.array([-2.0, 1.5])
+    centers = np.array([B + [0.05, 0.0], B + [0.19, 0.0], B + [0.5, 0.0]])
+    covered = goal_covered(B, 0.02, centers, np.full(3, 0.2))
+    assert covered.tolist() == [True, False, False]   # 0.19 + 0.02 > 0.2: a sliver is free
+    several = goal_covered(B, 0.02, np.stack([centers, centers[::-1]], 1), np.full((3, 2), 0.2))
+    assert several.tolist() == [True, False, True]

@@ -42,7 +42,7 @@ OBSTACLE_KEYS = ("center", "radius", "rho", "bearing")
 SENSOR_KEYS = ("range", "rays", "noise")
 CONTROLLER_KEYS = ("name", "label", "clearance", "epsilon", "alpha", "Kp", "activation",
                    "k_avoid", "gamma", "mu", "constraints", "smoothing", "horizon",
-                   "horizon_steps", "side", "look", "look_reach", "manipulability")
+                   "horizon_steps", "side", "look", "look_reach", "manipulability", "escape")
 SCHEME_DEFAULTS: dict[str, dict[str, float]] = {
     # per scheme, the defaults that differ from the common ones (lengths in units of L),
     # chosen by measurement on 1,000-episode subsets (docs/obstacle-avoidance.md)
@@ -336,7 +336,8 @@ def _read_controller(row: Table, L: float) -> AvoidanceController:
         side=_read_choice(row, "side", SIDES, "base"),
         look=row.value("look", 0.0, nonnegative=True),
         look_reach=row.value("look_reach", 1.3 * L, positive=True),
-        manipulability=row.value("manipulability", 0.0, nonnegative=True))
+        manipulability=row.value("manipulability", 0.0, nonnegative=True),
+        escape=row.value("escape", 0.5, nonnegative=True))
     if controller.activation <= controller.epsilon:
         raise row.error("activation", f"activation ({controller.activation:g}) must be "
                         f"larger than epsilon ({controller.epsilon:g})")

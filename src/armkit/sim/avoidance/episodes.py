@@ -131,7 +131,7 @@ def _sample(scenario: Scenario, controller: AvoidanceController, s: _State, k: i
     if controller.scheme in ("predictive", "neo"):
         context = Context(s.q, np.array(scenario.lengths), np.array(scenario.task.A),
                           np.array(scenario.task.B), s.est_center, s.est_radius, s.est_known,
-                          s.prev_dq, s.law_state)
+                          s.prev_dq, s.law_state, scenario.dt)
     command = compute_command(controller, end_effector_jacobian(P), p, p_d, v_d, links,
                               np.array(scenario.dq_max), context)
     if command.state is not None:
