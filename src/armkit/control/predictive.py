@@ -60,7 +60,7 @@ def _points(q, dq, tau, lengths, out):  # pragma: no cover
         out[k + 1, 1] = out[k, 1] + lengths[k] * np.sin(theta)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _clearance(P, cx, cy, r):  # pragma: no cover
     """Smallest distance of the chain's segments to the disc (cx, cy, r) [m].
 
@@ -95,7 +95,7 @@ def _look(P, reach):  # pragma: no cover
 _GRID = np.array([-4.0, -1.0, 0.0, 1.0, 4.0])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, out):  # pragma: no cover
     """q_c = sat(J# (r + K_P a u_perp) + c z) into ``out``; returns nothing."""
     n = out.shape[0]
@@ -110,7 +110,7 @@ def candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, out):  # pragma: no c
             out[j] = out[j] / ratio
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, started, a, c,
                  params, P, W, bound, C0, S0, epsilon, d_safe):  # pragma: no cover
     """Cost of holding ``dq`` over the horizon (see the module); ``P``, ``W`` are scratch.
@@ -279,6 +279,9 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
     g = np.empty(n)
     C0 = np.empty(n)
     S0 = np.empty(n)
+    values = np.empty((2, 5))
+    canon = np.empty((2, 5), dtype=np.int64)
+    done = np.zeros((5, 5), dtype=np.bool_)
     for i in range(m):
         _frame(q[i], lengths, p_d[i], v_d[i], Kp, gradient[i], P, J, Jp, r, z, g)
         stalled = _progress(new_state[i], P[n], B, dt, progress, escape_after) and known[i]
@@ -298,12 +301,24 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
             else:
                 low = 0.0
         wide = search if stalled else 1.0
+        for h in range(5):
+            values[0, h] = min(max(state[i, 0] + _GRID[h] * delta[0] * wide, low), high)
+            values[1, h] = min(max(state[i, 2] + _GRID[h] * delta[2] * wide, -c_max), c_max)
+            canon[0, h], canon[1, h] = h, h   # the first grid step with the same value
+            for e in range(h):
+                if values[0, e] == values[0, h] and canon[0, h] == h:
+                    canon[0, h] = e
+                if values[1, e] == values[1, h] and canon[1, h] == h:
+                    canon[1, h] = e
+        done[:, :] = False
         for kk in range(25):   # the grid around the previous choice: steps 0, +-1, +-4
             k = (kk + 12) % 25    # the previous choice first: a tight bound early
-            a = state[i, 0] + _GRID[k // 5] * delta[0] * wide
-            c = state[i, 2] + _GRID[k % 5] * delta[2] * wide
-            a = min(max(a, low), high)
-            c = min(max(c, -c_max), c_max)
+            ia, ic = canon[0, k // 5], canon[1, k % 5]
+            if done[ia, ic]:      # clipped to a candidate already costed: the same cost
+                continue
+            done[ia, ic] = True
+            a = values[0, ia]
+            c = values[1, ic]
             candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, dq)
             cost = rollout_cost(q[i], dq, lengths, p_d[i], v_d[i], B, center[i], radius[i],
                                 known[i], prev_dq[i], state[i, 1] > 0.0, a, c, params, P,
