@@ -31,7 +31,7 @@ def brute_force(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, prev
     # a stall: no progress of `progress` since the best distance for escape_after
     distance = np.linalg.norm(P[-1] - B)
     idle = 0.0 if distance < state[3] - progress else state[4] + dt
-    stalled = escape_after > 0.0 and idle >= escape_after
+    stalled = escape_after > 0.0 and idle >= escape_after and known
     wide = search if stalled else 1.0
     J = end_effector_jacobian(P)
     J_pinv = J.T @ np.linalg.inv(J @ J.T + 1e-4 * np.eye(2))
