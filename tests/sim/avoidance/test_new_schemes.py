@@ -49,10 +49,11 @@ def builtin():
 def test_new_schemes_batched_and_one_episode_give_identical_metrics(small):
     """Every new scheme gives the same bits batched and one episode at a time."""
     assert [c.name for c in small.controllers] == ["predictive", "predictive-look", "neo"]
-    episodes = np.array([0, 2, 5])
-    # obstacles on, beyond and below the short path (in play for every law)
-    near = Obstacles(np.array([[1.2, 1.45], [0.9, 1.75], [0.7, 1.2]]),
-                     np.array([0.2, 0.2, 0.12]), np.zeros(3, bool))
+    episodes = np.array([0, 2, 5, 7])
+    # obstacles on, beyond and below the short path (in play for every law), and one
+    # next to B (the predictive law's goal-aware margins and its stall escape)
+    near = Obstacles(np.array([[1.2, 1.45], [0.9, 1.75], [0.7, 1.2], [0.2, 1.45]]),
+                     np.array([0.2, 0.2, 0.12, 0.15]), np.zeros(4, bool))
     for controller in small.controllers:
         batch = simulate_batch(small, controller, episodes, near)
         assert np.all(batch.sensed)
@@ -156,3 +157,21 @@ def test_goal_covered_is_decided_from_the_geometry():
     assert covered.tolist() == [True, False, False]   # 0.19 + 0.02 > 0.2: a sliver is free
     several = goal_covered(B, 0.02, np.stack([centers, centers[::-1]], 1), np.full((3, 2), 0.2))
     assert several.tolist() == [True, False, True]
+
+
+@pytest.mark.slow
+def test_escape_changes_the_commands_only_from_the_first_stall(small):
+    """Next to B the arm stalls; the escape changes nothing before the stall, then acts."""
+    law = small.controller("predictive")
+    beside_b = obstacle((0.2, 1.45), 0.15)
+    _, on = simulate_episode(small, law, 7, beside_b, record=True)
+    _, off = simulate_episode(small, replace(law, escape=0.0), 7, beside_b, record=True)
+    # the stall timer recomputed from the recorded end-effector positions (no escape)
+    distance = np.hypot(*(off.points[:, -1] - np.array(small.task.B)).T)
+    best, idle, stalled = distance[0], 0.0, [False]
+    for d in distance[1:]:
+        best, idle = (d, 0.0) if d < best - 0.01 else (best, idle + small.dt)
+        stalled.append(idle >= law.escape)
+    first_stall = stalled.index(True)
+    differ = np.nonzero(np.any(on.dq[:len(off.dq)] != off.dq[:len(on.dq)], axis=-1))[0]
+    assert differ.size and differ[0] == first_stall
