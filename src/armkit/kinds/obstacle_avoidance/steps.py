@@ -93,8 +93,9 @@ def _controllers_step() -> Step:
         "task, tracking in its null space, smooth activation), a CBF quadratic program, a "
         "short-horizon predictive law (the cheapest of 25 candidate joint velocities rolled "
         "out on the obstacle estimate, clearance as a constraint, deviations only to the "
-        "base's side of the path) and the NEO QP of Haviland & Corke (slack on the path, "
-        "velocity dampers on the links).",
+        "base's side of the path, margins lowered to what arriving needs when the obstacle "
+        "is next to B, a wider search on either side when progress stalls) and the NEO QP "
+        "of Haviland & Corke (slack on the path, velocity dampers on the links).",
         (r"\dot{\mathbf{q}} = \begin{cases} \mathbf{J}^\# (\dot{\mathbf{p}}_d + \mathbf{K}_P"
          r" (\mathbf{p}_d - \mathbf{p})) + (\mathbf{I} - \mathbf{J}^\#\mathbf{J}) \alpha "
          r"\nabla_{\mathbf{q}} H & H > \epsilon \\ \alpha \nabla_{\mathbf{q}} H & H \le "
