@@ -9,7 +9,7 @@ from obstacle_test_specs import write_small
 from armkit.control.avoidance import AvoidanceController
 from armkit.kinds.obstacle_avoidance import read_scenario
 from armkit.sim.avoidance import METRICS, Obstacles, simulate_batch, simulate_episode
-from armkit.sim.avoidance.metrics import COLLISION, SUCCESS
+from armkit.sim.avoidance.metrics import COLLISION, STUCK, SUCCESS
 from armkit.spec import load_spec
 
 NEW = """
@@ -175,3 +175,13 @@ def test_escape_changes_the_commands_only_from_the_first_stall(small):
     first_stall = stalled.index(True)
     differ = np.nonzero(np.any(on.dq[:len(off.dq)] != off.dq[:len(on.dq)], axis=-1))[0]
     assert differ.size and differ[0] == first_stall
+
+
+@pytest.mark.slow
+def test_the_escape_turns_a_stall_next_to_b_into_an_arrival(builtin):
+    """Episode 1575 (obstacle beyond B, 0.2 L from it): stuck without the escape, done with it."""
+    law = builtin.controller("predictive")
+    with_escape = simulate_episode(builtin, law, 1575)[0]
+    without = simulate_episode(builtin, replace(law, escape=0.0), 1575)[0]
+    assert with_escape.sensed[0] and without.sensed[0]
+    assert without.status[0] == STUCK and with_escape.status[0] == SUCCESS
