@@ -5,21 +5,20 @@ it chose at the previous sample, rolls each one out over a short horizon on the
 controller's own model (the arm's kinematics and its *estimate* of the obstacle, never
 the true one) and applies the cheapest. A candidate is
 
-.. math:: \dot q_c = \operatorname{sat}\big(J^\#(\dot r + a\,u_\perp - s\,\dot p_d)
-   + c\,z\big), \qquad (a, s, c) \in (a, s, c)_{prev} + \delta \{-1, 0, 1\}^3,
+.. math:: \dot q_c = \operatorname{sat}\big(J^\#(\dot r + a\,K_P u_\perp) + c\,z\big),
+   \qquad (a, c) \in (a, c)_{prev} + (\delta_a, \delta_c)\,\{0, \pm 1, \pm 4\}^2,
 
 with :math:`u_\perp` the unit normal of the path pointing to the base's side, ``a`` a
-sideways velocity [m/s], ``s`` in [0, 1] the fraction of the path speed held back, ``z``
-a unit self-motion direction (the null vector :math:`J_1 \times J_2` of J for n = 3,
-else the normalised null-space projection of the clearance gradient, or of the last
-joint's axis while no obstacle is known) and ``c`` its speed [rad/s]. Moving
-the parameters by at most one step per sample bounds the change of the command, so the
-law cannot chatter. Holding :math:`\dot q_c` for the horizon (``steps`` samples of
-``step`` seconds), its cost is
+sideways offset of the reference [m], ``z`` a unit self-motion direction (the null
+vector :math:`J_1 \times J_2` of J for n = 3, else the normalised null-space projection
+of the clearance gradient, or of the last joint's axis while no obstacle is known) and
+``c`` its speed [rad/s]. Moving the parameters by at most four steps per sample bounds
+the change of the command, so the law cannot chatter. Holding :math:`\dot q_c` for the
+horizon (``steps`` samples of ``step`` seconds), its cost is
 
 .. math:: \sum_j \lVert p(q_j) - p_d(t + \tau_j)\rVert^2
    + w_b \sum_j \max(0, d_s - H(q_j))^2 + w_v \sum_j V(q_j)
-   + w_u (a^2 + s^2 + c^2) + w_\Delta \lVert \dot q_c - \dot q_{prev}\rVert^2
+   + w_u (a^2 + c^2) + w_\Delta \lVert \dot q_c - \dot q_{prev}\rVert^2
    + 10^6 [\min_j H(q_j) < \epsilon] (1 + \epsilon - \min_j H(q_j)),
 
 the last term the clearance *constraint* (violating candidates are chosen only when
@@ -27,9 +26,15 @@ every candidate violates it, then the one violating least). :math:`V = \tfrac12
 \sum_k \max(0, \lVert p_k - p_e\rVert - \rho_v)^2` over the joints is the *look* term:
 it keeps the links within :math:`\rho_v` of the end-effector sensor, so an obstacle
 that comes near a link is in the sensor's range first (it uses the sensor's range
-only, not the obstacle). With ``side = "base"`` the sideways velocity may only point
+only, not the obstacle). With ``side = "base"`` the sideways offset may only point
 to the base's side (``a >= 0``): passing an obstacle on the path on the far side
 wraps the links around it (docs/obstacle-avoidance.md).
+
+Two rules concern the goal. The margins :math:`\epsilon, d_s` are lowered to what
+arriving at B needs when the estimated obstacle is next to B (:func:`goal_margins`).
+And when the end effector's distance to B has not shrunk for ``escape_after`` seconds
+while an obstacle is known (a stall), the grid steps grow by ``escape_search`` and
+both sides of the path are allowed, until it progresses again.
 
 The kernel loops over episodes and gives the same bits for an episode whatever batch
 it is in, so the one-episode and batched simulators agree exactly.
