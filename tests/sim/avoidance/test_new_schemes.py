@@ -9,7 +9,7 @@ from obstacle_test_specs import write_small
 from armkit.control.avoidance import AvoidanceController
 from armkit.kinds.obstacle_avoidance import read_scenario
 from armkit.sim.avoidance import METRICS, Obstacles, simulate_batch, simulate_episode
-from armkit.sim.avoidance.metrics import COLLISION, SUCCESS
+from armkit.sim.avoidance.metrics import COLLISION, STUCK, SUCCESS
 from armkit.spec import load_spec
 
 NEW = """
@@ -49,10 +49,11 @@ def builtin():
 def test_new_schemes_batched_and_one_episode_give_identical_metrics(small):
     """Every new scheme gives the same bits batched and one episode at a time."""
     assert [c.name for c in small.controllers] == ["predictive", "predictive-look", "neo"]
-    episodes = np.array([0, 2, 5])
-    # obstacles on, beyond and below the short path (in play for every law)
-    near = Obstacles(np.array([[1.2, 1.45], [0.9, 1.75], [0.7, 1.2]]),
-                     np.array([0.2, 0.2, 0.12]), np.zeros(3, bool))
+    episodes = np.array([0, 2, 5, 7])
+    # obstacles on, beyond and below the short path (in play for every law), and one
+    # next to B (the predictive law's goal-aware margins and its stall escape)
+    near = Obstacles(np.array([[1.2, 1.45], [0.9, 1.75], [0.7, 1.2], [0.2, 1.45]]),
+                     np.array([0.2, 0.2, 0.12, 0.15]), np.zeros(4, bool))
     for controller in small.controllers:
         batch = simulate_batch(small, controller, episodes, near)
         assert np.all(batch.sensed)
@@ -113,3 +114,74 @@ def test_predictive_needs_the_arm_state():
     with pytest.raises(ModelError, match="Context"):
         compute_command(AvoidanceController("predictive"), end_effector_jacobian(P),
                         P[:, -1], P[:, -1], np.zeros((1, 2)), links, 2.0)
+
+
+@pytest.mark.slow
+def test_escape_changes_nothing_when_no_obstacle_is_known(builtin):
+    """The stall escape acts only with an obstacle known: unseen, the bits are identical."""
+    law = builtin.controller("predictive")
+    assert law.escape > 0.0
+    unseen = obstacle((-0.3, -2.6), 0.2)
+    a = simulate_episode(builtin, law, 3, unseen)[0]
+    b = simulate_episode(builtin, replace(law, escape=0.0), 3, unseen)[0]
+    assert not a.sensed[0]
+    for name in METRICS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_goal_margins_shrink_only_next_to_the_goal():
+    """The margins drop to what arriving at B needs only when the estimate is near B."""
+    from armkit.control.predictive import goal_margins
+
+    B = np.array([-2.0, 1.5])
+    eps, d_safe, floor = 0.05, 0.15, 0.01
+    far = goal_margins(B, np.array([0.0, 1.5]), 0.2, True, eps, d_safe, floor)
+    assert far == (eps, d_safe)
+    unknown = goal_margins(B, B + [0.1, 0.0], 0.07, False, eps, d_safe, floor)
+    assert unknown == (eps, d_safe)
+    # gap 0.04 m: epsilon 0.02 m (half the gap), d_safe the gap
+    near = goal_margins(B, B + [0.3, 0.0], 0.26, True, eps, d_safe, floor)
+    np.testing.assert_allclose(near, (0.02, 0.04))
+    # B inside the estimate (gap < 2 floor): approaching would not help, unchanged
+    inside = goal_margins(B, B + [0.1, 0.0], 0.2, True, eps, d_safe, floor)
+    assert inside == (eps, d_safe)
+
+
+def test_goal_covered_is_decided_from_the_geometry():
+    """An obstacle covering B's tolerance disc makes an episode infeasible (k obstacles too)."""
+    from armkit.sim.avoidance.feasibility import goal_covered
+
+    B = np.array([-2.0, 1.5])
+    centers = np.array([B + [0.05, 0.0], B + [0.19, 0.0], B + [0.5, 0.0]])
+    covered = goal_covered(B, 0.02, centers, np.full(3, 0.2))
+    assert covered.tolist() == [True, False, False]   # 0.19 + 0.02 > 0.2: a sliver is free
+    several = goal_covered(B, 0.02, np.stack([centers, centers[::-1]], 1), np.full((3, 2), 0.2))
+    assert several.tolist() == [True, False, True]
+
+
+@pytest.mark.slow
+def test_escape_changes_the_commands_only_from_the_first_stall(small):
+    """Next to B the arm stalls; the escape changes nothing before the stall, then acts."""
+    law = small.controller("predictive")
+    beside_b = obstacle((0.2, 1.45), 0.15)
+    _, on = simulate_episode(small, law, 7, beside_b, record=True)
+    _, off = simulate_episode(small, replace(law, escape=0.0), 7, beside_b, record=True)
+    # the stall timer recomputed from the recorded end-effector positions (no escape)
+    distance = np.hypot(*(off.points[:, -1] - np.array(small.task.B)).T)
+    best, idle, stalled = distance[0], 0.0, [False]
+    for d in distance[1:]:
+        best, idle = (d, 0.0) if d < best - 0.01 else (best, idle + small.dt)
+        stalled.append(idle >= law.escape)
+    first_stall = stalled.index(True)
+    differ = np.nonzero(np.any(on.dq[:len(off.dq)] != off.dq[:len(on.dq)], axis=-1))[0]
+    assert differ.size and differ[0] == first_stall
+
+
+@pytest.mark.slow
+def test_the_escape_turns_a_stall_next_to_b_into_an_arrival(builtin):
+    """Episode 1575 (obstacle beyond B, 0.2 L from it): stuck without the escape, done with it."""
+    law = builtin.controller("predictive")
+    with_escape = simulate_episode(builtin, law, 1575)[0]
+    without = simulate_episode(builtin, replace(law, escape=0.0), 1575)[0]
+    assert with_escape.sensed[0] and without.sensed[0]
+    assert without.status[0] == STUCK and with_escape.status[0] == SUCCESS
