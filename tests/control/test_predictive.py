@@ -78,9 +78,10 @@ def test_the_chosen_velocity_is_the_cheapest_candidate():
     for look, side in ((0.0, 1.0), (2.0, 0.0)):
         params = np.array([0.05, 0.15, 0.25, 4, 0.005, 0.0, 0.02, 0.6, 1.0, 1e3, look, 1e-3,
                            0.1, 1.3, side])
-        dq, _, cost, _ = predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius,
-                                           known, np.zeros((m, 3)), prev_dq, state, dq_max,
-                                           params)
+        dq, _, cost, _ = predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center[:, None],
+                                           radius[:, None], known[:, None],
+                                           np.zeros((m, 1, 2)), np.zeros((m, 3)), prev_dq,
+                                           state, dq_max, params)
         for i in range(m):
             candidates = brute_force(q[i], lengths, p_d[i], v_d[i], B, u_perp, Kp, center[i],
                                      radius[i], known[i], prev_dq[i], state[i], dq_max, params)

@@ -154,8 +154,8 @@ class Context(NamedTuple):
         Link lengths [m].
     A, B : ndarray, shape (2,)
         Path end points [m].
-    center, radius, known : ndarray, shapes (m, 2), (m,), (m,)
-        The controller's obstacle estimate (never the true obstacle).
+    center, radius, known : ndarray, shapes (m, K, 2), (m, K), (m, K)
+        The controller's estimate of each of K obstacles (never the true ones).
     prev_dq : ndarray, shape (m, n)
         Command of the previous sample [rad/s].
     state : ndarray, shape (m, STATE_SIZE)
@@ -171,6 +171,8 @@ class Context(NamedTuple):
     known: np.ndarray
     prev_dq: np.ndarray
     state: np.ndarray
+    velocity: np.ndarray | None = None
+    """The estimated obstacle velocities (m, K, 2) [m/s] (None: static obstacles)."""
 
 
 class Command(NamedTuple):
@@ -322,6 +324,8 @@ def barrier_qp(controller: AvoidanceController, J: np.ndarray, nominal: np.ndarr
     finite = np.isfinite(H)
     h = np.where(finite, -controller.gamma * (np.where(finite, H, 0.0) - controller.epsilon),
                  -1e12)
+    if links.rate is not None:   # a moving obstacle: dH/dt = grad H . dq + dH/dt|_q
+        h = h - np.where(finite, np.take_along_axis(links.rate, order, axis=-1), 0.0)
     slack0 = h - dot_last(G, nominal[..., None, :])                     # (..., m)
     tolerance = 1e-9
     best = nominal.copy()
@@ -455,6 +459,8 @@ def _predictive(controller: AvoidanceController, p_desired: np.ndarray,
                                                   np.asarray(context.B, float)),
         np.asarray(c.Kp, dtype=float), np.ascontiguousarray(context.center),
         np.ascontiguousarray(context.radius), np.ascontiguousarray(context.known),
+        np.ascontiguousarray(np.zeros(context.center.shape) if context.velocity is None
+                             else context.velocity),
         np.ascontiguousarray(gradient, dtype=float), np.ascontiguousarray(context.prev_dq),
         np.ascontiguousarray(context.state[:, :STATE_SIZE]), np.ascontiguousarray(dq_max),
         params)

@@ -106,9 +106,13 @@ def candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, out):  # pragma: no c
 
 
 @numba.njit(cache=True, error_model="numpy")
-def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, started, a, c,
-                 params, P, W, bound):  # pragma: no cover
+def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, prev_dq,
+                 started, a, c, params, P, W, bound):  # pragma: no cover
     """Cost of holding ``dq`` over the horizon (see the module); ``P``, ``W`` are scratch.
+
+    ``center`` (K, 2), ``radius`` (K,), ``known`` (K,), ``velocity`` (K, 2): the estimated
+    obstacles; the clearance is the minimum over them, each moved by its estimated
+    velocity to the rollout's time.
 
     The absolute link angles advance by rotations (one cosine and sine per link and
     candidate). All terms are non-negative, so the sum stops (returning a value above
@@ -151,8 +155,14 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, st
         cost += ex * ex + ey * ey
         if w_v > 0.0:
             cost += w_v * _look(P, reach)
-        if known:
-            H = _clearance(P, center[0], center[1], radius)
+        # -- several (moving) obstacles: the minimum over the known ones ----------------
+        H = np.inf
+        for o in range(known.shape[0]):
+            if known[o]:
+                tau = i * step
+                H = min(H, _clearance(P, center[o, 0] + tau * velocity[o, 0],
+                                      center[o, 1] + tau * velocity[o, 1], radius[o]))
+        if H < np.inf:
             lowest = min(lowest, H)
             if H < d_safe:
                 cost += w_b * (d_safe - H) ** 2
@@ -212,9 +222,13 @@ def _frame(q, lengths, p_d, v_d, Kp, gradient, P, J, Jp, r, z, g):  # pragma: no
 
 
 @numba.njit(cache=True, error_model="numpy")
-def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, gradient,
-                      prev_dq, state, dq_max, params):  # pragma: no cover
-    """Choose every episode's command; returns (dq, state, cost, mode)."""
+def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, velocity,
+                      gradient, prev_dq, state, dq_max, params):  # pragma: no cover
+    """Choose every episode's command; returns (dq, state, cost, mode).
+
+    ``center`` (m, K, 2), ``radius``, ``known`` (m, K), ``velocity`` (m, K, 2): the
+    estimated obstacles (``side = "away"`` looks at the first one).
+    """
     m, n = q.shape
     delta = params[4:7]
     a_max, c_max, side = params[7], params[8], params[14]
@@ -235,8 +249,9 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
         low, high = -a_max, a_max
         if side == 1.0:      # "base": only towards the base's side of the path
             low = 0.0
-        elif side == 2.0 and known[i]:   # "away": away from the estimated centre
-            offset = (center[i, 0] - B[0]) * u_perp[0] + (center[i, 1] - B[1]) * u_perp[1]
+        elif side == 2.0 and known[i, 0]:   # "away": away from the estimated centre
+            offset = ((center[i, 0, 0] - B[0]) * u_perp[0]
+                      + (center[i, 0, 1] - B[1]) * u_perp[1])
             if offset > 0.0:
                 high = 0.0
             else:
@@ -249,8 +264,8 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
             c = min(max(c, -c_max), c_max)
             candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, dq)
             cost = rollout_cost(q[i], dq, lengths, p_d[i], v_d[i], B, center[i], radius[i],
-                                known[i], prev_dq[i], state[i, 1] > 0.0, a, c, params, P,
-                                W, best_cost[i])
+                                known[i], velocity[i], prev_dq[i], state[i, 1] > 0.0, a, c,
+                                params, P, W, best_cost[i])
             if cost < best_cost[i]:
                 best_cost[i] = cost
                 out[i] = dq

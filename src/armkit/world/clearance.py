@@ -73,12 +73,19 @@ class LinkClearances(NamedTuple):
         Closest point of each link (or the control point) [m].
     direction : ndarray, shape (..., n, 2)
         Unit vectors from the obstacle centre to those points.
+    rate : ndarray, shape (..., n), optional
+        :math:`\partial H_k / \partial t = -n_k \cdot v_o` [m/s] for an obstacle moving at
+        :math:`v_o` (None: static obstacles).
+
+    With several obstacles (:func:`obstacles_link_clearances`) the last axis runs over
+    obstacles x links (obstacle-major), one entry per link and obstacle.
     """
 
     H: np.ndarray
     gradient: np.ndarray
     point: np.ndarray
     direction: np.ndarray
+    rate: np.ndarray | None = None
 
 
 def link_clearances(points: np.ndarray, center: np.ndarray, radius: np.ndarray | float,
@@ -130,6 +137,48 @@ def _link_clearances_numpy(points: np.ndarray, center: np.ndarray, radius: np.nd
         H = np.where(known[..., None], H, np.inf)
         gradient = np.where(known[..., None, None], gradient, 0.0)
     return LinkClearances(H, gradient, candidates, direction)
+
+
+def obstacles_link_clearances(points: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                              kind: ClearanceKind = "skeleton",
+                              known: np.ndarray | None = None,
+                              velocity: np.ndarray | None = None) -> LinkClearances:
+    r"""Per-link clearances to each of K obstacles, as one axis of K x n entries.
+
+    Entry ``j n + k`` is link k's clearance to obstacle j (:func:`link_clearances`), so a
+    law's minimum (or soft minimum) over the last axis runs over links and obstacles, and
+    a barrier per entry is a barrier per link and obstacle. With K = 1 it is exactly
+    :func:`link_clearances`.
+
+    Parameters
+    ----------
+    points : ndarray, shape (m, n + 1, 2)
+    centers : ndarray, shape (m, K, 2)
+    radii : ndarray, shape (m, K)
+    kind : {"skeleton", "points"}
+    known : ndarray of bool, shape (m, K), optional
+    velocity : ndarray, shape (m, K, 2), optional
+        The obstacles' velocities [m/s]: fills ``rate``.
+
+    Returns
+    -------
+    LinkClearances
+        Shapes (m, K n), (m, K n, n), (m, K n, 2), (m, K n, 2), (m, K n).
+    """
+    K = centers.shape[-2]
+    parts = [link_clearances(points, centers[..., j, :], radii[..., j], kind,
+                             None if known is None else known[..., j]) for j in range(K)]
+    if K == 1:
+        links = parts[0]
+    else:
+        links = LinkClearances(*(np.concatenate(field, axis=1)
+                                 for field in zip(*(p[:4] for p in parts), strict=True)))
+    if velocity is None:
+        return links
+    n = points.shape[-2] - 1
+    v = np.repeat(velocity, n, axis=-2)                                  # (m, K n, 2)
+    rate = -(links.direction[..., 0] * v[..., 0] + links.direction[..., 1] * v[..., 1])
+    return links._replace(rate=np.where(np.isfinite(links.H), rate, 0.0))
 
 
 def compute_clearance(points: np.ndarray, center: np.ndarray, radius: np.ndarray | float,

@@ -80,10 +80,21 @@ def _case_figures(folder: Path, pid: str, scenario: Scenario,
     ]
 
 
-def _obstacle_patch(trajectory: Trajectory) -> Circle:
-    """Return the true obstacle of an episode as a grey disc."""
-    center = (float(trajectory.center[0]), float(trajectory.center[1]))
-    return Circle(center, trajectory.radius, color="gray", alpha=0.5)
+def _obstacle_patches(ax: Axes, trajectory: Trajectory, t: float, alpha: float = 0.5
+                      ) -> list[Circle]:
+    """Add the episode's true obstacles at time ``t`` as grey discs; return them."""
+    patches = []
+    for center, radius in zip(*trajectory.obstacles_at(t), strict=True):
+        patch = Circle((float(center[0]), float(center[1])), float(radius), color="gray",
+                       alpha=alpha)
+        ax.add_patch(patch)
+        patches.append(patch)
+    return patches
+
+
+def _moves(trajectory: Trajectory) -> bool:
+    """Whether some obstacle of the episode moves."""
+    return trajectory.velocity is not None and bool(np.any(trajectory.velocity != 0))
 
 
 def _workspace(ax: Axes, scenario: Scenario, annulus: bool = True) -> None:
@@ -117,7 +128,9 @@ def snapshots(path: Path, scenario: Scenario, trajectories: Mapping[str, Traject
     for ax, name in zip(axes.flat, names, strict=False):  # the grid may have a spare cell
         tr = trajectories[name]
         _workspace(ax, scenario, annulus=False)
-        ax.add_patch(_obstacle_patch(tr))
+        if _moves(tr):   # moving obstacles: faint where they started, solid where they ended
+            _obstacle_patches(ax, tr, 0.0, alpha=0.15)
+        _obstacle_patches(ax, tr, float(tr.t[-1]))
         sensed = [s for s in tr.sensed if len(s)]
         if sensed:
             pts = np.concatenate(sensed)
@@ -208,7 +221,7 @@ def animation(path: Path, scenario: Scenario, trajectory: Trajectory, title: str
     """Write an animated GIF of one episode (``frames`` frames, 512 × 416 px)."""
     fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=80)
     _workspace(ax, scenario, annulus=False)
-    ax.add_patch(_obstacle_patch(trajectory))
+    discs = _obstacle_patches(ax, trajectory, 0.0)
     (arm,) = ax.plot([], [], "-o", color="tab:blue", lw=2, ms=3)
     (trace,) = ax.plot([], [], "-", color="tab:green", lw=1)
     (seen,) = ax.plot([], [], ".", color="tab:red", ms=2)
@@ -230,6 +243,9 @@ def animation(path: Path, scenario: Scenario, trajectory: Trajectory, title: str
         shown = points[: cumulative[i]]
         seen.set_data(shown[:, 0], shown[:, 1])
         label.set_text(f"{title}  t = {trajectory.t[i]:.1f} s")
+        for disc, center in zip(discs, trajectory.obstacles_at(float(trajectory.t[i]))[0],
+                                strict=True):
+            disc.set_center((float(center[0]), float(center[1])))
         return arm, trace, seen, label
 
     movie = FuncAnimation(fig, draw, frames=len(index), blit=False)
@@ -245,4 +261,5 @@ def failure_figure(folder: Path, problem_id: str, scenario: Scenario,
     snapshots(folder / f"{problem_id}_failures.png", scenario, trajectories)
     return [Figure(f"figures/{problem_id}_failures.png", "Typical failure of each law in the "
                    "Monte Carlo (the episode of its most common failure mode with the median "
-                   "end time): robot snapshots, sensed points, the true obstacle.")]
+                   "end time): robot snapshots, sensed points, the true obstacles (moving "
+                   "ones faint where they started).")]

@@ -19,8 +19,10 @@ import numpy as np
 from armkit.control.avoidance import SCHEMES, SIDES, AvoidanceController, Scheme
 from armkit.errors import SpecError
 from armkit.sim.avoidance.scenario import (
+    HEADINGS,
     MAX_CHUNK_RAYS,
     MAX_EPISODES,
+    MAX_OBSTACLES,
     MAX_QUICK_EPISODES,
     MAX_RAYS,
     MAX_SOLVE_EPISODES,
@@ -38,7 +40,8 @@ from armkit.world.sensor import ProximitySensor
 
 PLANAR_KEYS = ("joint", "length", "com", "mass", "inertia", "angle")
 TASK_KEYS = ("A", "B", "v", "tolerance", "q0", "phi", "elbow")
-OBSTACLE_KEYS = ("center", "radius", "rho", "bearing")
+OBSTACLE_KEYS = ("center", "radius", "rho", "bearing", "velocity", "count", "speed", "heading")
+CASE_KEYS = ("center", "radius", "velocity")
 SENSOR_KEYS = ("range", "rays", "noise")
 CONTROLLER_KEYS = ("name", "label", "clearance", "epsilon", "alpha", "Kp", "activation",
                    "k_avoid", "gamma", "mu", "constraints", "smoothing", "horizon",
@@ -55,7 +58,7 @@ SIMULATE_KEYS = ("dt", "T", "dq_max", "stuck_window", "stuck_distance")
 SWEEP_KEYS = ("episodes", "seed", "chunk", "quick_episodes", "solve_episodes")
 REFERENCE_KEYS = ("tracks_exactly_when_far", "path_abandoned_during_avoidance",
                   "velocity_jumps_at_switches", "may_get_stuck")
-SECTIONS = ("task", "obstacle", "sensor", "controllers", "simulate", "sweep")
+SECTIONS = ("task", "obstacle", "obstacles", "sensor", "controllers", "simulate", "sweep")
 
 Choice = TypeVar("Choice", bound=str)
 
@@ -114,7 +117,7 @@ def read_scenario(spec: Spec) -> Scenario:
     task_table = spec.table("task")
     task = _read_task(task_table, lengths, L)
     q0, elbow = _read_start(task_table, lengths, task)
-    obstacles = _read_obstacles(spec.table("obstacle"), L)
+    obstacles = _read_obstacle_section(spec, L)
     sensor = _read_sensor(spec.table("sensor"), L)
     controllers = _read_controllers(spec, L)
     timing = _read_timing(spec.table("simulate"), len(lengths), L, task)
@@ -256,6 +259,30 @@ def _read_start(table: Table, lengths: tuple[float, ...], task: Task
     return tuple(float(v) for v in solved), elbow
 
 
+def _read_obstacle_section(spec: Spec, L: float) -> ObstacleSpace:
+    """Read ``[obstacle]`` (one case or a distribution) or ``[[obstacles]]`` (explicit cases)."""
+    if "obstacles" not in spec.data:
+        return _read_obstacles(spec.table("obstacle"), L)
+    rows = spec.table().tables("obstacles")
+    if "obstacle" in spec.data:
+        raise spec.error(("obstacles",), "give either [obstacle] or [[obstacles]] rows, "
+                         "not both")
+    if not rows or len(rows) > MAX_OBSTACLES:
+        raise spec.error(("obstacles",), f"[[obstacles]] needs 1 to {MAX_OBSTACLES} rows, got "
+                         f"{len(rows)}")
+    cases = []
+    for row in rows:
+        row.check_keys(CASE_KEYS)
+        if "center" not in row:
+            raise row.error(None, "missing required key 'center' in [[obstacles]]")
+        cases.append((_read_point(row, "center"),
+                      row.value("radius", 0.25 * L, positive=True),
+                      _read_point(row, "velocity", (0.0, 0.0))))
+    first = cases[0]
+    return ObstacleSpace(first[0], (first[1], first[1]), None, velocity=first[2],
+                         cases=tuple(cases))
+
+
 def _read_obstacles(table: Table, L: float) -> ObstacleSpace:
     """Read one obstacle (``center``) or the distribution of ``[obstacle]``."""
     table.check_keys(OBSTACLE_KEYS)
@@ -271,11 +298,55 @@ def _read_obstacles(table: Table, L: float) -> ObstacleSpace:
         raise table.error("radius", f"[obstacle] radius must be 0 < min <= max, got "
                           f"{list(radius)}")
     if "center" in table:
-        return ObstacleSpace(_read_point(table, "center"), radius, None)
+        for key in ("count", "speed", "heading"):
+            if key in table:
+                raise table.error(key, f"[obstacle] {key} describes a distribution (rho = "
+                                  "[min, max]); for explicit obstacles use [[obstacles]] rows")
+        return ObstacleSpace(_read_point(table, "center"), radius, None,
+                             velocity=_read_point(table, "velocity", (0.0, 0.0)))
+    if "velocity" in table:
+        raise table.error("velocity", "[obstacle] velocity is for one case (center = ...); "
+                          "a distribution takes speed = [min, max] and heading")
     rho = _read_point(table, "rho", (L, 3.0 * L))
     if not 0 <= rho[0] <= rho[1]:
         raise table.error("rho", f"[obstacle] rho must be 0 <= min <= max, got {list(rho)}")
-    return ObstacleSpace(None, radius, rho)
+    return ObstacleSpace(None, radius, rho, count=_read_count(table),
+                         speed=_read_speed(table),
+                         heading=_read_choice(table, "heading", HEADINGS, "any"))
+
+
+def _read_count(table: Table) -> tuple[int, int]:
+    """Read ``count = k`` or ``count = [min, max]`` (obstacles per episode)."""
+    if isinstance(table.raw("count", 1), list):
+        raw = table.raw("count")
+        if (len(raw) != 2 or not all(isinstance(v, int) and not isinstance(v, bool)
+                                     for v in raw)):
+            raise table.error("count", "[obstacle] count must be an integer or a pair of "
+                              f"integers [min, max], got {raw!r}")
+        low, high = int(raw[0]), int(raw[1])
+    else:
+        low = high = table.integer("count", 1, minimum=1, maximum=MAX_OBSTACLES)
+    if not 1 <= low <= high <= MAX_OBSTACLES:
+        raise table.error("count", f"[obstacle] count must be 1 <= min <= max <= "
+                          f"{MAX_OBSTACLES}, got [{low}, {high}]")
+    return (low, high)
+
+
+def _read_speed(table: Table) -> tuple[float, float] | None:
+    """Read ``speed = v`` or ``speed = [min, max]`` [m/s] (None: static obstacles)."""
+    if "speed" not in table:
+        if "heading" in table:
+            raise table.error("heading", "[obstacle] heading needs speed = [min, max]")
+        return None
+    if isinstance(table.raw("speed"), list):
+        speed = _read_point(table, "speed")
+    else:
+        v = table.value("speed", nonnegative=True)
+        speed = (v, v)
+    if not 0 <= speed[0] <= speed[1]:
+        raise table.error("speed", f"[obstacle] speed must be 0 <= min <= max, got "
+                          f"{list(speed)}")
+    return speed if speed[1] > 0 else None
 
 
 def _read_sensor(table: Table, L: float) -> ProximitySensor:

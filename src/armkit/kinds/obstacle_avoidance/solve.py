@@ -254,6 +254,13 @@ def record_results(scenario: Scenario, case: RepresentativeCase, sweep: MonteCar
                    tracking: TrackingCheck) -> dict[str, Any]:
     """Return the ``results`` of ``results.json`` (names: ``docs/obstacle-avoidance.md``)."""
     summary = sweep.summary
+    representative = {"center": case.obstacle.center[0].tolist(),
+                      "radius": float(case.obstacle.radius[0]), "controllers": case.metrics}
+    if case.obstacle.centers is not None:   # several or moving obstacles: every one of them
+        centers, radii, velocity = case.obstacle.every()
+        representative["obstacles"] = [
+            {"center": c.tolist(), "radius": float(r), "velocity": v.tolist()}
+            for c, r, v in zip(centers[0], radii[0], velocity[0], strict=True) if r > 0]
     return {
         "controllers": summary,
         "stuck_rate": {n: v["stuck_rate"] for n, v in summary.items()},
@@ -262,9 +269,7 @@ def record_results(scenario: Scenario, case: RepresentativeCase, sweep: MonteCar
         "collisions_unseen": {n: {"collisions": c, "unseen": b}
                               for n, (c, b) in sweep.unseen.items()},
         "episodes": sweep.episodes,
-        "representative_case": {"center": case.obstacle.center[0].tolist(),
-                                "radius": float(case.obstacle.radius[0]),
-                                "controllers": case.metrics},
+        "representative_case": representative,
         "A": list(scenario.task.A), "B": list(scenario.task.B), "q0": list(scenario.q0),
         "tracking_error_no_obstacle": tracking.error,
     }

@@ -32,11 +32,15 @@ from armkit.sim.avoidance.metrics import (
     empty_metrics,
 )
 from armkit.sim.avoidance.scenario import Obstacles, Scenario, sample_obstacles
-from armkit.world.clearance import link_clearances, skeleton_clearance_value
+from armkit.world.clearance import obstacles_link_clearances, skeleton_clearance_value
 from armkit.world.geometry import point_segment_distance
 from armkit.world.kinematics import chain_points, end_effector_jacobian
 from armkit.world.sensor import Readings, counter_key, empty_memory, estimate_obstacle
-from armkit.world.sensor_kernel import sense_and_remember
+from armkit.world.sensor_kernel import (
+    MOTION_SIZE,
+    estimate_moving_obstacle,
+    sense_and_remember_many,
+)
 
 
 @dataclass
@@ -46,10 +50,12 @@ class _State:
     slot: np.ndarray          # position in the output arrays
     episode: np.ndarray       # episode index
     key: np.ndarray           # noise key of the episode (counter_key)
-    center: np.ndarray
-    radius: np.ndarray
+    center: np.ndarray        # (m, K, 2) true centres at t = 0
+    radius: np.ndarray        # (m, K) true radii (0: absent)
+    velocity: np.ndarray      # (m, K, 2) true velocities
     q: np.ndarray
-    memory: np.ndarray
+    memory: np.ndarray        # (m, K, 11) the static circle fits' sums, per obstacle
+    motion: np.ndarray        # (m, K, MOTION_SIZE) the moving fits' sums (K x 0 if static)
     prev_dq: np.ndarray
     prev_mode: np.ndarray
     switches: np.ndarray
@@ -68,9 +74,10 @@ class _State:
     mark: np.ndarray
     mark_time: np.ndarray
     blind: np.ndarray
-    est_center: np.ndarray    # the controller's obstacle estimate (updated when sensing)
-    est_radius: np.ndarray
+    est_center: np.ndarray    # the controller's obstacle estimates (updated when sensing),
+    est_radius: np.ndarray    # (m, K, 2), (m, K), (m, K), (m, K, 2); centres at t = 0
     est_known: np.ndarray
+    est_velocity: np.ndarray
     law_state: np.ndarray     # the controller's memory (predictive: its last parameters)
 
     def keep(self, keep: np.ndarray) -> "_State":
@@ -83,19 +90,22 @@ def _initial_state(scenario: Scenario, slots: np.ndarray, episodes: np.ndarray,
     n = scenario.n
     B = np.array(scenario.task.B)
     A = np.array(scenario.task.A)
+    centers, radii, velocity = obstacles.every()
+    K = centers.shape[1]
+    motion = MOTION_SIZE if scenario.obstacles.moving else 0
     return _State(
         slot=slots, episode=episodes, key=counter_key(scenario.seed, episodes),
-        center=obstacles.center[slots],
-        radius=obstacles.radius[slots], q=np.tile(np.array(scenario.q0), (m, 1)),
-        memory=empty_memory((m,)), prev_dq=np.zeros((m, n)), prev_mode=np.zeros(m, bool),
+        center=centers[slots], radius=radii[slots], velocity=velocity[slots],
+        q=np.tile(np.array(scenario.q0), (m, 1)), memory=empty_memory((m, K)),
+        motion=np.zeros((m, K, motion)), prev_dq=np.zeros((m, n)), prev_mode=np.zeros(m, bool),
         switches=np.zeros(m, np.int64), sum_e2=np.zeros(m), samples=np.zeros(m),
         max_e=np.zeros(m), far_max=np.zeros(m), avoid_max=np.zeros(m),
         ever_active=np.zeros(m, bool), min_clear=np.full(m, np.inf), max_jump=np.zeros(m),
         jump_switch=np.zeros(m), jump_smooth=np.zeros(m), max_dq=np.zeros(m),
         avoid_steps=np.zeros(m), mark=np.full(m, float(np.hypot(*(A - B)))),
-        mark_time=np.zeros(m), blind=np.zeros(m, bool), est_center=np.zeros((m, 2)),
-        est_radius=np.zeros(m), est_known=np.zeros(m, bool),
-        law_state=np.zeros((m, STATE_SIZE)))
+        mark_time=np.zeros(m), blind=np.zeros(m, bool), est_center=np.zeros((m, K, 2)),
+        est_radius=np.zeros((m, K)), est_known=np.zeros((m, K), bool),
+        est_velocity=np.zeros((m, K, 2)), law_state=np.zeros((m, STATE_SIZE)))
 
 
 class Sample(NamedTuple):
@@ -117,21 +127,27 @@ def _sample(scenario: Scenario, controller: AvoidanceController, s: _State, k: i
     t = k * scenario.dt
     P = chain_points(s.q, np.array(scenario.lengths))
     p = P[:, -1, :]
-    true_H = skeleton_clearance_value(P, s.center, s.radius)
+    centers = _true_centers(scenario, s, t)
+    true_each = np.stack([skeleton_clearance_value(P, centers[:, j], s.radius[:, j])
+                          for j in range(centers.shape[1])], axis=-1)
+    true_H = true_each.min(axis=-1)
     e = _update_path_metrics(scenario, s, p, true_H)
     status = _end_status(scenario, s, p, true_H, k)
     live = status < 0
     if not live.any():
         return Sample(P, true_H, status, None, None, None, None, e)
-    readings = _sense(scenario, controller, s, p, true_H, live, k, want_readings)
-    links = link_clearances(P, s.est_center, s.est_radius, controller.clearance,
-                            known=s.est_known)
+    readings = _sense(scenario, controller, s, p, centers, true_each, live, k, want_readings)
+    moving = scenario.obstacles.moving
+    est_now = s.est_center + s.est_velocity * t if moving else s.est_center
+    velocity = s.est_velocity if moving else None
+    links = obstacles_link_clearances(P, est_now, s.est_radius, controller.clearance,
+                                      known=s.est_known, velocity=velocity)
     p_d, v_d = scenario.task.desired(np.full(s.q.shape[0], t))
     context = None
     if controller.scheme in ("predictive", "neo"):
         context = Context(s.q, np.array(scenario.lengths), np.array(scenario.task.A),
-                          np.array(scenario.task.B), s.est_center, s.est_radius, s.est_known,
-                          s.prev_dq, s.law_state)
+                          np.array(scenario.task.B), est_now, s.est_radius, s.est_known,
+                          s.prev_dq, s.law_state, velocity)
     command = compute_command(controller, end_effector_jacobian(P), p, p_d, v_d, links,
                               np.array(scenario.dq_max), context)
     if command.state is not None:
@@ -139,6 +155,11 @@ def _sample(scenario: Scenario, controller: AvoidanceController, s: _State, k: i
     _apply_command(scenario, s, command.dq, command.mode, e, live, k)
     estimate_H = links.H.min(axis=-1) if want_readings else None  # only recorded
     return Sample(P, true_H, status, command.dq, command.mode, estimate_H, readings, e)
+
+
+def _true_centers(scenario: Scenario, s: _State, t: float) -> np.ndarray:
+    """Return the true obstacle centres at time ``t``, shape (m, K, 2)."""
+    return s.center + s.velocity * t if scenario.obstacles.moving else s.center
 
 
 def _update_path_metrics(scenario: Scenario, s: _State, p: np.ndarray, true_H: np.ndarray
@@ -174,27 +195,41 @@ def _end_status(scenario: Scenario, s: _State, p: np.ndarray, true_H: np.ndarray
 
 
 def _sense(scenario: Scenario, controller: AvoidanceController, s: _State, p: np.ndarray,
-           true_H: np.ndarray, live: np.ndarray, k: int, want_readings: bool
-           ) -> Readings | None:
-    """Read the sensor where the true obstacle is within range; update the estimates of ``s``.
+           centers: np.ndarray, true_each: np.ndarray, live: np.ndarray, k: int,
+           want_readings: bool) -> Readings | None:
+    """Read the sensor where a true obstacle is within range; update the estimates of ``s``.
 
-    Returns the readings when ``want_readings`` (and something was in range).
+    ``centers`` (m, K, 2) are the true centres now, ``true_each`` (m, K) the true skeleton
+    clearance to each. Returns the readings when ``want_readings`` (and something was in
+    range).
     """
     sensor = scenario.sensor
-    gap = np.hypot(s.center[:, 0] - p[:, 0], s.center[:, 1] - p[:, 1]) - s.radius
-    in_range = live & (gap <= sensor.range)
-    s.blind |= live & ~in_range & (true_H <= controller.epsilon)
+    gap = (np.hypot(centers[..., 0] - p[:, None, 0], centers[..., 1] - p[:, None, 1])
+           - s.radius)
+    near = gap <= sensor.range
+    in_range = live & np.any(near, axis=-1)
+    s.blind |= live & np.any(~near & (true_each <= controller.epsilon), axis=-1)
     if not in_range.any():
         return None
     idx = np.nonzero(in_range)[0]
-    memory = s.memory[idx]
-    readings = sense_and_remember(sensor, p[idx], s.center[idx], s.radius[idx], memory,
-                                  counters=(s.key[idx], k), readings=want_readings)
+    memory, motion = s.memory[idx], s.motion[idx]
+    space = scenario.obstacles
+    found = sense_and_remember_many(sensor, p[idx], centers[idx], s.radius[idx], memory,
+                                    counters=(s.key[idx], k), readings=want_readings,
+                                    motion=motion if space.moving else None,
+                                    time=k * scenario.dt)
     s.memory[idx] = memory
-    estimate = estimate_obstacle(s.memory[idx], scenario.obstacles.radius_bound)
-    s.est_center[idx], s.est_radius[idx] = estimate.center, estimate.radius
-    s.est_known[idx] = estimate.known
-    return readings
+    if space.moving:
+        s.motion[idx] = motion
+        moving = estimate_moving_obstacle(memory, motion, 0.0, space.radius_bound,
+                                          space.speed_bound)
+        s.est_center[idx], s.est_radius[idx] = moving.center, moving.radius
+        s.est_known[idx], s.est_velocity[idx] = moving.known, moving.velocity
+    else:
+        estimate = estimate_obstacle(memory, space.radius_bound)
+        s.est_center[idx], s.est_radius[idx] = estimate.center, estimate.radius
+        s.est_known[idx] = estimate.known
+    return found[0] if found is not None else None
 
 
 def _apply_command(scenario: Scenario, s: _State, dq: np.ndarray, mode: np.ndarray,
@@ -235,7 +270,7 @@ def _finish(out: dict[str, np.ndarray], s: _State, ended: np.ndarray, status: np
     out["max_dq"][slots] = s.max_dq[ended]
     out["avoid_time"][slots] = s.avoid_steps[ended] * dt
     out["blind_near"][slots] = s.blind[ended]
-    out["sensed"][slots] = s.memory[ended, 2] > 0
+    out["sensed"][slots] = np.any(s.memory[ended, :, 2] > 0, axis=-1)
 
 
 def simulate_batch(scenario: Scenario, controller: AvoidanceController,
@@ -289,7 +324,9 @@ class Trajectory(NamedTuple):
     sensed : list of ndarray
         The points the sensor returned at each sample, each (m_k, 2).
     center, radius :
-        The true obstacle.
+        The true (first) obstacle, at t = 0.
+    centers, radii, velocity : ndarray, shapes (K, 2), (K,), (K, 2), optional
+        Every true obstacle (absent ones have radius 0): centres at t = 0 and velocities.
     """
 
     t: np.ndarray
@@ -303,6 +340,17 @@ class Trajectory(NamedTuple):
     sensed: list[np.ndarray]
     center: np.ndarray
     radius: float
+    centers: np.ndarray | None = None
+    radii: np.ndarray | None = None
+    velocity: np.ndarray | None = None
+
+    def obstacles_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the present obstacles' centres (k, 2) and radii (k,) at time ``t``."""
+        if self.centers is None or self.radii is None:
+            return self.center[None], np.array([self.radius])
+        v = np.zeros(self.centers.shape) if self.velocity is None else self.velocity
+        present = self.radii > 0
+        return (self.centers + v * t)[present], self.radii[present]
 
 
 def simulate_episode(scenario: Scenario, controller: AvoidanceController, episode: int,
@@ -380,7 +428,8 @@ class _Recorder:
     def trajectory(self, obstacles: Obstacles) -> Trajectory:
         """Return the recorded samples with the episode's true obstacle."""
         rec = {k: np.array(v) for k, v in self.columns.items()}
+        centers, radii, velocity = obstacles.every()
         return Trajectory(rec["t"], rec["q"], rec["points"], rec["dq"], rec["mode"],
                           rec["true"], rec["est"], rec["e"], self.sensed, obstacles.center[0],
-                          float(obstacles.radius[0]))
+                          float(obstacles.radius[0]), centers[0], radii[0], velocity[0])
 

@@ -94,28 +94,72 @@ class Task:
         return A + self.speed * s * u, np.where(moving, self.speed * u, 0.0)
 
 
+ABSENT = 1e6
+"""Where an absent obstacle sits (an episode with fewer obstacles than the scenario's
+slots): centre (0, -ABSENT) and radius 0, never in range, never the closest [m]."""
+MAX_OBSTACLES = 5
+"""Most obstacles of an episode (``count``, ``[[obstacles]]`` rows)."""
+HEADINGS = ("any", "path")
+
+
 @dataclass(frozen=True)
 class ObstacleSpace:
-    """One obstacle (``rho`` = None) or the distribution of obstacles of a sweep.
+    """The obstacles of a spec: explicit cases (``rho`` = None) or a distribution.
 
     Attributes
     ----------
     center : tuple of float or None
-        The single case's centre [m].
+        The single case's centre [m] (the first case's with ``cases``).
     radius : tuple of float
         ``(R, R)`` or the range ``(R_min, R_max)`` [m].
     rho : tuple of float or None
         Range of distances from the base [m] (uniform), bearing uniform in [0, 2 pi).
+    count : tuple of int
+        Obstacles per episode of a distribution, ``(k, k)`` or a range drawn uniformly.
+    speed : tuple of float or None
+        Range of obstacle speeds [m/s] (uniform); None = static.
+    heading : {"any", "path"}
+        Direction of motion: uniform, or towards a point drawn uniformly on A -> B.
+    velocity : tuple of float
+        The single case's velocity [m/s].
+    cases : tuple or None
+        Explicit cases ``((cx, cy), R, (vx, vy))`` of ``[[obstacles]]`` (all in one episode).
     """
 
     center: tuple[float, float] | None
     radius: tuple[float, float]
     rho: tuple[float, float] | None = None
+    count: tuple[int, int] = (1, 1)
+    speed: tuple[float, float] | None = None
+    heading: str = "any"
+    velocity: tuple[float, float] = (0.0, 0.0)
+    cases: tuple[tuple[tuple[float, float], float, tuple[float, float]], ...] | None = None
 
     @property
     def radius_bound(self) -> float:
         """The largest radius an obstacle may have [m] (known to the controller)."""
+        if self.cases is not None:
+            return max(float(self.radius[1]), max(case[1] for case in self.cases))
         return float(self.radius[1])
+
+    @property
+    def slots(self) -> int:
+        """Obstacles per episode in the simulator's arrays (the most an episode has)."""
+        return len(self.cases) if self.cases is not None else int(self.count[1])
+
+    @property
+    def speed_bound(self) -> float:
+        """The largest speed an obstacle may have [m/s] (known to the controller)."""
+        if self.cases is not None:
+            return max(float(np.hypot(*case[2])) for case in self.cases)
+        if self.speed is not None:
+            return float(self.speed[1])
+        return float(np.hypot(*self.velocity))
+
+    @property
+    def moving(self) -> bool:
+        """Whether obstacles may move (the controllers then fit a moving circle)."""
+        return self.speed_bound > 0.0
 
 
 @dataclass(frozen=True)
@@ -164,18 +208,44 @@ class Obstacles(NamedTuple):
     Attributes
     ----------
     center : ndarray, shape (E, 2)
+        The first obstacle of each episode (recorded in the store and the maps).
     radius : ndarray, shape (E,)
     excluded : ndarray of bool, shape (E,)
-        The obstacle intersects the start configuration (not simulated, counted).
+        Some obstacle intersects the start configuration (not simulated, counted).
+    centers : ndarray, shape (E, K, 2), optional
+        Every obstacle's centre at t = 0 (absent ones at (0, -ABSENT)); default ``center``.
+    radii : ndarray, shape (E, K), optional
+        Their radii (0 for absent ones).
+    velocity : ndarray, shape (E, K, 2), optional
+        Their constant velocities [m/s]; default zero.
     """
 
     center: np.ndarray
     radius: np.ndarray
     excluded: np.ndarray
+    centers: np.ndarray | None = None
+    radii: np.ndarray | None = None
+    velocity: np.ndarray | None = None
+
+    def every(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (centers (E, K, 2), radii (E, K), velocity (E, K, 2)) of all obstacles."""
+        centers = self.center[:, None, :] if self.centers is None else self.centers
+        radii = self.radius[:, None] if self.radii is None else self.radii
+        velocity = np.zeros(centers.shape) if self.velocity is None else self.velocity
+        return centers, radii, velocity
+
+    def present(self) -> np.ndarray:
+        """Return the number of (present) obstacles of each episode, shape (E,)."""
+        return np.sum(self.every()[1] > 0.0, axis=-1)
 
 
 def sample_obstacles(scenario: Scenario, episodes: np.ndarray | Sequence[int]) -> Obstacles:
     """Obstacles of the given episode indices (a pure function of (seed, index)).
+
+    Episode i's generator ``default_rng([seed, i])`` draws, for each of the ``count[1]``
+    obstacles in turn, (rho, bearing, R) and, when they move, (speed, heading); then,
+    when ``count`` is a range, the number k of them present (the first k). One static
+    obstacle draws exactly what armkit 0.2 drew.
 
     Parameters
     ----------
@@ -186,7 +256,8 @@ def sample_obstacles(scenario: Scenario, episodes: np.ndarray | Sequence[int]) -
     Returns
     -------
     Obstacles
-        ``E`` entries; ``excluded`` marks those that intersect the start configuration.
+        ``E`` entries; ``excluded`` marks those where an obstacle intersects the start
+        configuration.
 
     Examples
     --------
@@ -199,30 +270,72 @@ def sample_obstacles(scenario: Scenario, episodes: np.ndarray | Sequence[int]) -
     """
     index = np.asarray(episodes, dtype=int)
     space = scenario.obstacles
-    centers = np.empty((index.size, 2))
-    radii = np.empty(index.size)
+    K = space.slots
+    centers = np.empty((index.size, K, 2))
+    radii = np.empty((index.size, K))
+    velocity = np.zeros((index.size, K, 2))
     for k, i in enumerate(index):
         if space.rho is None:
-            centers[k] = space.center
-            radii[k] = space.radius[0]
+            _explicit_cases(space, centers[k], radii[k], velocity[k])
             continue
-        rng = np.random.default_rng([scenario.seed, int(i)])
-        rho, bearing, r = rng.random(3)
-        rho = space.rho[0] + rho * (space.rho[1] - space.rho[0])
-        bearing *= 2.0 * np.pi
-        centers[k] = (rho * np.cos(bearing), rho * np.sin(bearing))
-        radii[k] = space.radius[0] + r * (space.radius[1] - space.radius[0])
+        _draw_episode(scenario, int(i), centers[k], radii[k], velocity[k])
     start = chain_points(np.array(scenario.q0), np.array(scenario.lengths))
-    H0 = compute_clearance(np.broadcast_to(start, (index.size,) + start.shape), centers,
-                           radii).H
-    return Obstacles(centers, radii, H0 <= 0.0)
+    H0 = np.stack([compute_clearance(np.broadcast_to(start, (index.size,) + start.shape),
+                                     centers[:, j], radii[:, j]).H for j in range(K)], -1)
+    excluded = np.any((H0 <= 0.0) & (radii > 0.0), axis=-1)
+    if K == 1 and not space.moving:
+        return Obstacles(centers[:, 0], radii[:, 0], excluded)
+    return Obstacles(centers[:, 0], radii[:, 0], excluded, centers, radii, velocity)
+
+
+def _explicit_cases(space: ObstacleSpace, centers: np.ndarray, radii: np.ndarray,
+                    velocity: np.ndarray) -> None:
+    """Fill one episode's arrays with the spec's explicit case(s)."""
+    if space.cases is None:
+        centers[0], radii[0], velocity[0] = space.center, space.radius[0], space.velocity
+        return
+    for j, (center, radius, v) in enumerate(space.cases):
+        centers[j], radii[j], velocity[j] = center, radius, v
+
+
+def _draw_episode(scenario: Scenario, episode: int, centers: np.ndarray, radii: np.ndarray,
+                  velocity: np.ndarray) -> None:
+    """Draw episode ``episode``'s obstacles into its arrays (see :func:`sample_obstacles`)."""
+    space = scenario.obstacles
+    rho_range = space.rho if space.rho is not None else (0.0, 0.0)
+    rng = np.random.default_rng([scenario.seed, episode])
+    A, B = np.array(scenario.task.A), np.array(scenario.task.B)
+    for j in range(space.slots):
+        rho, bearing, r = rng.random(3)
+        rho = rho_range[0] + rho * (rho_range[1] - rho_range[0])
+        bearing *= 2.0 * np.pi
+        centers[j] = (rho * np.cos(bearing), rho * np.sin(bearing))
+        radii[j] = space.radius[0] + r * (space.radius[1] - space.radius[0])
+        if space.speed is not None:
+            u, w = rng.random(2)
+            speed = space.speed[0] + u * (space.speed[1] - space.speed[0])
+            if space.heading == "path":
+                towards = A + w * (B - A) - centers[j]
+                angle = np.arctan2(towards[1], towards[0])
+            else:
+                angle = 2.0 * np.pi * w
+            velocity[j] = (speed * np.cos(angle), speed * np.sin(angle))
+    if space.count[0] < space.count[1]:
+        present = space.count[0] + int(rng.integers(space.count[1] - space.count[0] + 1))
+        centers[present:] = (0.0, -ABSENT)
+        radii[present:] = 0.0
+        velocity[present:] = 0.0
 
 
 def representative_obstacle(scenario: Scenario) -> Obstacles:
     """Return the single case of the spec, or (for a distribution) a representative one.
 
     For a distribution it is the largest obstacle on the path, centred 55 % of the way from
-    A to B and 0.05 L off the path towards the base (L the first link's length).
+    A to B and 0.05 L off the path towards the base (L the first link's length). With
+    several obstacles per episode, the others sit on alternate sides of the path, 0.7 L
+    off it, spread along it; moving obstacles have the largest speed, the first one
+    crossing the path towards the base so that it is at that spot when the desired point
+    passes it, the others moving parallel to the path towards A.
 
     Returns
     -------
@@ -238,18 +351,46 @@ def representative_obstacle(scenario: Scenario) -> Obstacles:
     ((1, 2), 0.25, False)
     """
     space = scenario.obstacles
+    if space.cases is not None:
+        return sample_obstacles(scenario, [0])
     if space.center is not None:
         center = np.array(space.center, dtype=float)
-    else:
-        A, B = np.array(scenario.task.A), np.array(scenario.task.B)
-        along = A + 0.55 * (B - A)
-        normal = np.array([-(B - A)[1], (B - A)[0]]) / scenario.task.length
-        if normal @ along > 0:
-            normal = -normal
-        center = along + 0.05 * scenario.lengths[0] * normal
+        start = chain_points(np.array(scenario.q0), np.array(scenario.lengths))
+        excluded = compute_clearance(start, center, space.radius_bound).H <= 0
+        if not space.moving:
+            return Obstacles(center[None], np.array([space.radius_bound]),
+                             np.array([excluded]))
+        return Obstacles(center[None], np.array([space.radius_bound]), np.array([excluded]),
+                         center[None, None], np.array([[space.radius_bound]]),
+                         np.array([[space.velocity]], dtype=float))
+    A, B = np.array(scenario.task.A), np.array(scenario.task.B)
+    along = A + 0.55 * (B - A)
+    normal = np.array([-(B - A)[1], (B - A)[0]]) / scenario.task.length
+    if normal @ along > 0:
+        normal = -normal
+    L = scenario.lengths[0]
+    K = space.slots
+    centers = np.empty((1, K, 2))
+    velocity = np.zeros((1, K, 2))
+    centers[0, 0] = along + 0.05 * L * normal
+    speed = space.speed_bound
+    if speed > 0:
+        meet = 0.55 * scenario.task.duration
+        velocity[0, 0] = speed * normal
+        centers[0, 0] -= meet * velocity[0, 0]
+    for j in range(1, K):
+        fraction = 0.15 + 0.75 * j / K
+        side = 1.0 if j % 2 else -1.0
+        centers[0, j] = A + fraction * (B - A) + side * 0.7 * L * normal
+        velocity[0, j] = -speed * (B - A) / scenario.task.length
+    radii = np.full((1, K), space.radius_bound)
     start = chain_points(np.array(scenario.q0), np.array(scenario.lengths))
-    excluded = compute_clearance(start, center, space.radius_bound).H <= 0
-    return Obstacles(center[None], np.array([space.radius_bound]), np.array([excluded]))
+    blocked = bool(np.any([compute_clearance(start, centers[0, j], radii[0, j]).H <= 0
+                           for j in range(K)]))
+    if K == 1 and speed == 0:
+        return Obstacles(centers[:, 0], radii[:, 0], np.array([blocked]))
+    return Obstacles(centers[:, 0], radii[:, 0], np.array([blocked]), centers, radii,
+                     velocity)
 
 
 def start_configuration(lengths: Sequence[float], A: np.ndarray, phi: float, elbow: str

@@ -39,7 +39,7 @@ import numpy as np
 
 from armkit.errors import ArmkitError
 from armkit.sim.avoidance.metrics import METRICS, EpisodeMetrics
-from armkit.sim.avoidance.scenario import Scenario
+from armkit.sim.avoidance.scenario import ObstacleSpace, Scenario
 
 COLUMNS = ("cx", "cy", "radius") + METRICS
 _INTEGER = {"status", "switches", "blind_near", "sensed"}
@@ -61,6 +61,13 @@ def sweep_id(scenario: Scenario) -> str:
     config = dataclasses.asdict(scenario)
     for key in ("episodes", "chunk", "quick_episodes", "solve_episodes"):
         config.pop(key, None)
+    # the obstacle keys added after 0.2 enter the hash only when used, so a 0.2 sweep keeps
+    # its id (and its rows)
+    space = config["obstacles"]
+    for field in dataclasses.fields(ObstacleSpace):
+        if field.name in space and field.default is not dataclasses.MISSING:
+            if space[field.name] == field.default:
+                space.pop(field.name)
     text = json.dumps(config, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
