@@ -11,6 +11,9 @@ along the ray. The links do not occlude the rays (a simplification, see
 The controller never sees the true obstacle: it keeps a *memory* of every point the
 sensor returned, as the sufficient statistics of an algebraic (Kåsa) circle fit, and
 uses the fitted circle. With noise-free readings three points fix the circle exactly.
+Several obstacles, each ray's first hit over all of them, and the constant-velocity fit of
+a moving obstacle: :mod:`armkit.world.sensor_kernel` (``sense_and_remember_many``,
+``estimate_moving_obstacle``).
 
 Randomness: :func:`sense` draws noise from ``rng`` when given one. The simulators
 instead pass ``normals`` made by :func:`counter_normals` from (seed, episode, step,
