@@ -333,7 +333,7 @@ def representative_obstacle(scenario: Scenario) -> Obstacles:
     For a distribution it is the largest obstacle on the path, centred 55 % of the way from
     A to B and 0.05 L off the path towards the base (L the first link's length). With
     several obstacles per episode, the others sit on alternate sides of the path, 0.7 L
-    off it, spread along it (left out where they would touch the start configuration);
+    off it, spread along it (left out where within L/2 of the start configuration);
     moving obstacles have the largest speed, the first one crossing the path towards the
     base so that it is at that spot when the desired point passes it, the others moving
     parallel to the path towards A.
@@ -386,8 +386,8 @@ def representative_obstacle(scenario: Scenario) -> Obstacles:
         velocity[0, j] = -speed * (B - A) / scenario.task.length
     radii = np.full((1, K), space.radius_bound)
     start = chain_points(np.array(scenario.q0), np.array(scenario.lengths))
-    for j in range(1, K):   # an extra obstacle on the start configuration is left out
-        if compute_clearance(start, centers[0, j], radii[0, j]).H <= 0:
+    for j in range(1, K):   # an extra obstacle within L/2 of the start arm is left out
+        if compute_clearance(start, centers[0, j], radii[0, j]).H <= 0.5 * L:
             centers[0, j], radii[0, j], velocity[0, j] = (0.0, -ABSENT), 0.0, 0.0
     blocked = bool(compute_clearance(start, centers[0, 0], radii[0, 0]).H <= 0)
     if K == 1 and speed == 0:
