@@ -37,11 +37,20 @@ def avoidance_animation(scenario: Scenario, trajectory: Trajectory, name: str) -
     return Animation(
         title=f"{name}", t=trajectory.t[index],
         layers=(Layer("path A–B", np.array([task.A, task.B]), "line", "0.6"),
-                Layer("obstacle", np.array([[*trajectory.center[:2], trajectory.radius]]),
-                      "circle", "0.5"),
+                Layer("obstacle", _obstacle_rows(trajectory, index), "circle", "0.5"),
                 Layer("sensed points", _padded([trajectory.sensed[k] for k in index]),
                       "markers", "tab:red"),
                 Layer("arm", trajectory.points[index], "line", "tab:blue")))
+
+
+def _obstacle_rows(trajectory: Trajectory, index: np.ndarray) -> np.ndarray:
+    """Rows (x, y, r) of every true obstacle: once if static, per frame if some move."""
+    def rows(t: float) -> np.ndarray:
+        centers, radii = trajectory.obstacles_at(t)
+        return np.column_stack((centers, radii))
+    if trajectory.velocity is None or not np.any(trajectory.velocity != 0):
+        return rows(0.0)
+    return np.stack([rows(float(trajectory.t[k])) for k in index])
 
 
 def arm_animation(robot: Robot, title: str, t: np.ndarray, runs: Mapping[str, np.ndarray],
