@@ -59,8 +59,10 @@ def main():
         names = [n for n in names if n in args.only.split(",")]
     obstacles = sample_obstacles(scenario, np.arange(args.episodes))
     simulated = ~obstacles.excluded
+    centers, radii, velocity = obstacles.every()
+    static = ~np.any(velocity != 0.0, axis=(-2, -1))   # a moving obstacle may leave B free
     covered = goal_covered(np.array(scenario.task.B), scenario.task.tolerance,
-                           obstacles.center, obstacles.radius) & simulated
+                           centers, radii) & simulated & static
     feasible = simulated & ~covered
     print(f"{simulated.sum()} simulated, {(~simulated).sum()} excluded; {covered.sum()} of "
           f"the simulated are infeasible (the obstacle covers B's tolerance disc)")

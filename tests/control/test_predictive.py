@@ -17,21 +17,25 @@ def segment_clearance(P, center, radius):
     return np.min(np.hypot(*(a + u[:, None] * e - center).T)) - radius
 
 
-def brute_force(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, prev_dq, state,
-                dq_max, params):
-    """Every candidate of the documented set and its cost, from the formulas (NumPy)."""
+def brute_force(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, velocity, prev_dq,
+                state, dq_max, params):
+    """Every candidate of the documented set and its cost, from the formulas (NumPy).
+
+    ``center`` (K, 2), ``radius``, ``known`` (K,), ``velocity`` (K, 2): the estimates.
+    """
     eps, d_safe, step, steps = params[0], params[1], params[2], int(params[3])
     w_b, w_v, w_u, w_jump, reach = params[9:14]
     escape_after, dt, progress, search, floor = params[15:20]
     P = chain_points(q, lengths)
     # the goal-aware margins: arriving at B needs a clearance of about the gap g
-    gap = np.linalg.norm(B - center) - radius
-    if known and gap >= 2.0 * floor * eps:
+    gaps = np.where(known, np.linalg.norm(B - center, axis=-1) - radius, np.inf)
+    gap = gaps.min()
+    if known.any() and gap >= 2.0 * floor * eps:
         eps, d_safe = min(eps, gap / 2), min(d_safe, max(gap, min(eps, gap / 2)))
     # a stall: no progress of `progress` since the best distance for escape_after
     distance = np.linalg.norm(P[-1] - B)
     idle = 0.0 if distance < state[3] - progress else state[4] + dt
-    stalled = escape_after > 0.0 and idle >= escape_after and known
+    stalled = escape_after > 0.0 and idle >= escape_after and known.any()
     wide = search if stalled else 1.0
     J = end_effector_jacobian(P)
     J_pinv = J.T @ np.linalg.inv(J @ J.T + 1e-4 * np.eye(2))
@@ -56,8 +60,9 @@ def brute_force(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, prev
                 cost += np.sum((Pi[-1] - target) ** 2)
                 far = np.linalg.norm(Pi[1:-1] - Pi[-1], axis=-1) - reach
                 cost += w_v * 0.5 * np.sum(np.maximum(far, 0.0) ** 2)
-                if known:
-                    H = segment_clearance(Pi, center, radius)
+                if known.any():
+                    H = min(segment_clearance(Pi, center[o] + tau * velocity[o], radius[o])
+                            for o in np.flatnonzero(known))
                     lowest = min(lowest, H)
                     cost += w_b * max(d_safe - H, 0.0) ** 2
             if lowest < eps:
@@ -80,12 +85,15 @@ def test_the_chosen_velocity_is_the_cheapest_candidate():
     p = chain_points(q, lengths)[:, -1]
     p_d = p + 0.05 * rng.standard_normal((m, 2))
     v_d = np.tile([-0.5, 0.0], (m, 1))
-    center = p + rng.uniform(0.2, 0.6, (m, 1)) * rng.standard_normal((m, 2))
-    radius = rng.uniform(0.1, 0.25, m)
-    known = rng.random(m) < 0.8
+    K = 2   # two estimated obstacles, the second one moving
+    center = p[:, None] + rng.uniform(0.2, 0.6, (m, K, 1)) * rng.standard_normal((m, K, 2))
+    radius = rng.uniform(0.1, 0.25, (m, K))
+    known = rng.random((m, K)) < 0.7
+    velocity = np.zeros((m, K, 2))
+    velocity[:, 1] = 0.2 * rng.standard_normal((m, 2))
     prev_dq = 0.3 * rng.standard_normal((m, 3))
     # some near B (the margins shrink), some stalled (the wider search), some progressing
-    center[:4] = B + rng.uniform(0.15, 0.35, (4, 1)) * rng.standard_normal((4, 2))
+    center[:4, 0] = B + rng.uniform(0.15, 0.35, (4, 1)) * rng.standard_normal((4, 2))
     best = np.linalg.norm(p - B, axis=-1) + rng.choice([-0.05, 0.05], m)
     state = np.column_stack((rng.uniform(0.0, 0.3, m), np.ones(m), rng.uniform(-0.5, 0.5, m),
                              best, rng.uniform(0.0, 1.0, m)))
@@ -93,11 +101,12 @@ def test_the_chosen_velocity_is_the_cheapest_candidate():
         params = np.array([0.05, 0.15, 0.25, 4, 0.005, 0.0, 0.02, 0.6, 1.0, 1e3, look, 1e-3,
                            0.1, 1.3, side, 0.5, 0.01, 0.01, 4.0, 0.2])
         dq, new_state, cost, _ = predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center,
-                                                   radius, known, np.zeros((m, 3)), prev_dq,
-                                                   state, dq_max, params)
+                                                   radius, known, velocity, np.zeros((m, 3)),
+                                                   prev_dq, state, dq_max, params)
         for i in range(m):
             candidates = brute_force(q[i], lengths, p_d[i], v_d[i], B, u_perp, Kp, center[i],
-                                     radius[i], known[i], prev_dq[i], state[i], dq_max, params)
+                                     radius[i], known[i], velocity[i], prev_dq[i], state[i],
+                                     dq_max, params)
             costs = np.array([c for c, _ in candidates])
             best = costs.min()
             assert np.isclose(cost[i], best, rtol=1e-9, atol=1e-12)

@@ -116,9 +116,14 @@ def candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, out):  # pragma: no c
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, started, a, c,
-                 params, P, W, bound, C0, S0, epsilon, d_safe):  # pragma: no cover
+def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, prev_dq,
+                 started, a, c, params, P, W, bound, C0, S0, epsilon,
+                 d_safe):  # pragma: no cover
     """Cost of holding ``dq`` over the horizon (see the module); ``P``, ``W`` are scratch.
+
+    ``center`` (K, 2), ``radius`` (K,), ``known`` (K,), ``velocity`` (K, 2): the estimated
+    obstacles; the clearance is the minimum over them, each moved by its estimated
+    velocity to the rollout's time.
 
     ``C0``, ``S0`` are the cosines and sines of the absolute link angles at q (the same
     for every candidate); the angles advance by rotations (one cosine and sine per link
@@ -163,8 +168,14 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, prev_dq, st
         cost += ex * ex + ey * ey
         if w_v > 0.0:
             cost += w_v * _look(P, reach)
-        if known:
-            H = _clearance(P, center[0], center[1], radius)
+        # -- several (moving) obstacles: the minimum over the known ones ----------------
+        H = np.inf
+        for o in range(known.shape[0]):
+            if known[o]:
+                tau = i * step
+                H = min(H, _clearance(P, center[o, 0] + tau * velocity[o, 0],
+                                      center[o, 1] + tau * velocity[o, 1], radius[o]))
+        if H < np.inf:
             lowest = min(lowest, H)
             if H < d_safe:
                 cost += w_b * (d_safe - H) ** 2
@@ -244,6 +255,18 @@ def goal_margins(B, center, radius, known, epsilon, d_safe, floor):  # pragma: n
 
 
 @numba.njit(cache=True, error_model="numpy")
+def nearest_to_goal(B, center, radius, known):  # pragma: no cover
+    """Index of the known estimated obstacle with the smallest gap |B - c| - R to B (-1: none)."""
+    best, nearest = np.inf, -1
+    for o in range(known.shape[0]):
+        if known[o]:
+            gap = np.hypot(B[0] - center[o, 0], B[1] - center[o, 1]) - radius[o]
+            if gap < best:
+                best, nearest = gap, o
+    return nearest
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _progress(state, p, B, dt, progress, escape_after):  # pragma: no cover
     """Update the stall memory (best distance to B, idle time); return whether stalled."""
     distance = np.hypot(p[0] - B[0], p[1] - B[1])
@@ -255,9 +278,13 @@ def _progress(state, p, B, dt, progress, escape_after):  # pragma: no cover
 
 
 @numba.njit(cache=True, error_model="numpy")
-def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, gradient,
-                      prev_dq, state, dq_max, params):  # pragma: no cover
+def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known, velocity,
+                      gradient, prev_dq, state, dq_max, params):  # pragma: no cover
     """Choose every episode's command; returns (dq, state, cost, mode).
+
+    ``center`` (m, K, 2), ``radius``, ``known`` (m, K), ``velocity`` (m, K, 2): the
+    estimated obstacles (``side = "away"`` looks at the first one; the goal margins at
+    the one nearest B).
 
     ``state`` (m, STATE_SIZE): a, started, c, best distance to B, time without progress.
     While the distance to B has not shrunk by ``progress`` for ``escape_after`` seconds
@@ -289,18 +316,23 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
     done = np.zeros((5, 5), dtype=np.bool_)
     for i in range(m):
         _frame(q[i], lengths, p_d[i], v_d[i], Kp, gradient[i], P, J, Jp, r, z, g)
-        stalled = _progress(new_state[i], P[n], B, dt, progress, escape_after) and known[i]
+        any_known = False
+        for o in range(known.shape[1]):
+            any_known = any_known or known[i, o]
+        stalled = _progress(new_state[i], P[n], B, dt, progress, escape_after) and any_known
         theta = 0.0
         for k in range(n):
             theta += q[i, k]
             C0[k], S0[k] = np.cos(theta), np.sin(theta)
-        epsilon, d_safe = goal_margins(B, center[i], radius[i], known[i], params[0],
-                                       params[1], floor * params[0])
+        o = nearest_to_goal(B, center[i], radius[i], known[i])
+        epsilon, d_safe = goal_margins(B, center[i, max(o, 0)], radius[i, max(o, 0)], o >= 0,
+                                       params[0], params[1], floor * params[0])
         low, high = -a_max, a_max
         if side == 1.0 and not stalled:   # "base": only towards the base's side of the path
             low = 0.0
-        elif side == 2.0 and known[i]:   # "away": away from the estimated centre
-            offset = (center[i, 0] - B[0]) * u_perp[0] + (center[i, 1] - B[1]) * u_perp[1]
+        elif side == 2.0 and known[i, 0]:   # "away": away from the estimated centre
+            offset = ((center[i, 0, 0] - B[0]) * u_perp[0]
+                      + (center[i, 0, 1] - B[1]) * u_perp[1])
             if offset > 0.0:
                 high = 0.0
             else:
@@ -326,8 +358,8 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
             c = values[1, ic]
             candidate_velocity(Jp, r, Kp, u_perp, z, a, c, dq_max, dq)
             cost = rollout_cost(q[i], dq, lengths, p_d[i], v_d[i], B, center[i], radius[i],
-                                known[i], prev_dq[i], state[i, 1] > 0.0, a, c, params, P,
-                                W, best_cost[i], C0, S0, epsilon, d_safe)
+                                known[i], velocity[i], prev_dq[i], state[i, 1] > 0.0, a, c,
+                                params, P, W, best_cost[i], C0, S0, epsilon, d_safe)
             if cost < best_cost[i]:
                 best_cost[i] = cost
                 out[i] = dq
