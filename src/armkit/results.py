@@ -16,6 +16,7 @@ import sympy as sp
 
 from armkit.display import RichDisplay
 from armkit.symbolic.budgets import LATEX_EXPORT, operation_count
+from armkit.symbolic.printed import remembered_text
 
 
 @dataclass(frozen=True)
@@ -286,6 +287,8 @@ def symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
     Remembered per (immutable) value: a result is exported once even when checked for
     export before it is written.
     """
+    if isinstance(value, sp.MatrixBase) and not isinstance(value, sp.ImmutableMatrix):
+        value = sp.ImmutableMatrix(value)  # the same printed forms, and remembered
     try:
         found = _EXPORTED.get((type(value), value))
     except TypeError:  # a mutable matrix
@@ -302,11 +305,10 @@ def _symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
     from armkit.symbolic.latex import latex
 
     if isinstance(value, sp.MatrixBase):
-        text = "Matrix(" + sp.sstr(value.tolist()) + ")"
-        ops = operation_count(value)
+        text = remembered_text("sstr", value, lambda: "Matrix(" + sp.sstr(value.tolist()) + ")")
     else:
-        text = sp.sstr(value)
-        ops = operation_count(value)
+        text = remembered_text("sstr", value, lambda: sp.sstr(value))
+    ops = operation_count(value)
     if not LATEX_EXPORT.allows(ops):
         tex = rf"\text{{(expression of {ops} operations: see the sympy form)}}"
     else:

@@ -20,6 +20,7 @@ inertia tensor of ``<inertial>`` is at the COM, in the axes of the inertial orig
 
 from __future__ import annotations
 
+import importlib.metadata
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Iterable, Literal, Sequence, cast
@@ -30,6 +31,7 @@ import sympy as sp
 from armkit.errors import ModelError
 from armkit.model.chain import ChainBody, ChainJoint
 from armkit.model.spatial import spatial_chain
+from armkit.store import entry_key, read_entry, source_digest, write_entry
 from armkit.symbolic.types import IM
 
 JOINT_TYPES = {"revolute": "R", "continuous": "R", "prismatic": "P"}
@@ -211,13 +213,43 @@ def fold_inertials(parts: Sequence[tuple[float, np.ndarray, np.ndarray]]
 def read_urdf(path: str | Path, base: str | None = None, tip: str | None = None) -> UrdfChain:
     """Read the serial chain ``base`` -> ``tip`` of a URDF file.
 
+    A chain read once is kept in the on-disk cache (:mod:`armkit.store`, folder ``urdf``)
+    under the SHA-256 of the file's bytes, ``base``, ``tip``, the source of this module,
+    the ``yourdfpy`` release and armkit's: any change to the file (one byte) reads it
+    again, and a cached read never imports ``yourdfpy`` (whose import, with ``trimesh``,
+    costs seconds). Failures are not cached.
+
     Raises
     ------
     ModelError
         For an unreadable file, unknown links, several leaves without ``tip``, and
         floating, planar or mimic joints on the chain (one line naming the joint).
     """
-    robot = _load(Path(path))
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return _read_urdf(path, base, tip)  # not found, unreadable: _load says which
+    key = entry_key(("urdf-chain", source_digest(__file__), _parser_release(), data,
+                     repr(base), repr(tip)))
+    found = read_entry("urdf", key)
+    if isinstance(found, UrdfChain):
+        return found
+    chain = _read_urdf(path, base, tip)
+    write_entry("urdf", key, chain)
+    return chain
+
+
+def _parser_release() -> str:
+    try:
+        return importlib.metadata.version("yourdfpy")
+    except importlib.metadata.PackageNotFoundError:  # pragma: no cover - a dependency
+        return "yourdfpy missing"
+
+
+def _read_urdf(path: Path, base: str | None, tip: str | None) -> UrdfChain:
+    """Parse ``path`` with yourdfpy and build its chain (:func:`read_urdf` without cache)."""
+    robot = _load(path)
     links = {link.name: link for link in robot.links}
     children: dict[str, list] = {}
     parent_joint = {}

@@ -10,45 +10,39 @@ stale entry. Entries are written atomically (temporary file, then rename).
 from __future__ import annotations
 
 import hashlib
-import os
 import pickle
-import tempfile
 import time
 from pathlib import Path
 
 import sympy as sp
+from sympy.core.cache import clear_cache
 
+import armkit.model
 from armkit.model.dynamics import EquationsOfMotion, derive_dynamics
+from armkit.store import cache_dir, source_digest, write_atomic
+from armkit.symbolic.printed import expression_digest
+from armkit.version import __version__
 
 CACHE_VERSION = "armkit-dynamics-4"
 """Bump when the derivation's output form changes (the key also hashes the source of the
 derivation modules, :data:`DERIVATION_MODULES`, so an edited derivation never reads a
 stale entry)."""
 
-DERIVATION_MODULES = ("dynamics.py", "compact.py", "phasor.py", "simplify.py", "robot.py",
-                      "kinematics.py", "drive.py", "chain.py", "series.py", "equations.py",
-                      "spatial.py")
+DERIVATION_MODULES = ("model/dynamics.py", "model/compact.py", "model/phasor.py",
+                      "model/robot.py", "model/kinematics.py", "model/drive.py",
+                      "model/chain.py", "model/series.py", "model/equations.py",
+                      "model/spatial.py", "symbolic/factor.py", "symbolic/tidy.py",
+                      "symbolic/trig.py", "symbolic/derivative.py")
+"""The modules (relative to the ``armkit`` package) whose source is part of every key."""
 
 SLOW_DERIVATION_S = 0.5
 """Derivations at least this slow [s] are stored on disk by :func:`cached_dynamics`."""
 
 
-def cache_dir() -> Path:
-    """Return the cache root: ``$ARMKIT_CACHE_DIR`` if set, else ``~/.cache/armkit``."""
-    root = os.environ.get("ARMKIT_CACHE_DIR")
-    return Path(root) if root else Path.home() / ".cache" / "armkit"
-
-
 def _code_digest() -> str:
     if not _CODE:
-        digest = hashlib.sha256()
-        here = Path(__file__).parent
-        for name in DERIVATION_MODULES:
-            try:
-                digest.update((here / name).read_bytes())
-            except OSError:
-                digest.update(name.encode())
-        _CODE.append(digest.hexdigest())
+        package = Path(armkit.model.__file__).parent.parent
+        _CODE.append(source_digest(*(package / name for name in DERIVATION_MODULES)))
     return _CODE[0]
 
 
@@ -57,21 +51,20 @@ _CODE: list = []
 
 def content_key(robot, *extra: str) -> str:
     """Return a hex digest identifying the robot's dynamics (and ``extra`` strings)."""
-    digest = hashlib.sha256(CACHE_VERSION.encode())
+    digest = hashlib.sha256(f"{CACHE_VERSION}\0{__version__}".encode())
     digest.update(_code_digest().encode())
-    parts = [robot.form, repr(robot.joint_types), sp.srepr(robot.q), sp.srepr(robot.gravity),
-             sp.srepr(robot.tip)]
+    parts = [robot.form, repr(robot.joint_types), _part(robot.q), _part(robot.gravity),
+             _part(robot.tip)]
     for body in robot.bodies:
-        parts += [sp.srepr(x) for x in (body.mass, body.inertia, body.com, body.rotation,
-                                        body.angular_jacobian)]
+        parts += [_part(x) for x in (body.mass, body.inertia, body.com, body.rotation,
+                                     body.angular_jacobian)]
     if robot.drive is not None:
         parts.append(robot.drive.key())
     for joint in robot.chain:
-        parts += [joint.joint, sp.srepr(joint.origin), sp.srepr(joint.axis),
-                  sp.srepr(joint.after)]
+        parts += [joint.joint, _part(joint.origin), _part(joint.axis), _part(joint.after)]
     for link in robot.chain_bodies:
-        parts += [sp.srepr(x) for x in (link.mass, link.com, link.inertia)]
-    parts += [f"{sp.srepr(k)}={float(v)!r}"
+        parts += [_part(x) for x in (link.mass, link.com, link.inertia)]
+    parts += [f"{_part(k)}={float(v)!r}"
               for k, v in sorted(robot.params.items(), key=lambda kv: str(kv[0]))]
     for part in (*parts, *extra):
         digest.update(part.encode())
@@ -79,17 +72,30 @@ def content_key(robot, *extra: str) -> str:
     return digest.hexdigest()
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary sibling and a rename (never half-written)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
+def _part(value) -> str:
+    """Return the key part of a SymPy value: its structural digest (else its ``srepr``)."""
+    found = expression_digest(value)
+    return f"#{found[0]}" if found is not None else sp.srepr(value)
+
+
+def load_expressions(data: bytes):
+    """Unpickle SymPy values exactly as they were stored (no re-evaluation).
+
+    SymPy rebuilds a pickled expression through its constructors, which by default
+    evaluate again: a derivation kept in a deliberately unevaluated form (nested products
+    of coefficients and velocities, as the derivation builds them) would come back
+    flattened and re-ordered, a different expression than the cold run's, and rebuilding it
+    costs several times the reading. Under ``evaluate(False)`` every node is rebuilt from
+    its stored arguments as is. SymPy's construction cache is cleared before (so no node
+    comes from an earlier evaluated construction) and after (so no later evaluated
+    construction returns a node built here).
+    """
+    clear_cache()
     try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+        with sp.evaluate(False):
+            return pickle.loads(data)
+    finally:
+        clear_cache()
 
 
 def cached_dynamics(robot, *, min_seconds: float = SLOW_DERIVATION_S):
@@ -108,7 +114,7 @@ def cached_dynamics(robot, *, min_seconds: float = SLOW_DERIVATION_S):
     path = cache_dir() / "dynamics" / f"{content_key(robot)}.pickle"
     if path.exists():
         try:
-            fields = pickle.loads(path.read_bytes())
+            fields = load_expressions(path.read_bytes())
             return EquationsOfMotion(robot=robot, **fields)
         except (OSError, pickle.UnpicklingError, EOFError, TypeError, AttributeError):
             path.unlink(missing_ok=True)  # unreadable entry: derive again

@@ -7,10 +7,13 @@ element (class ``tex-fallback``), so one odd formula never breaks the report.
 from __future__ import annotations
 
 import html
+import importlib.metadata
 import re
 from functools import lru_cache
 
 from latex2mathml.converter import convert
+
+from armkit.store import remembered, source_digest
 
 # Commands that latex2mathml does not know, rewritten to ones it does.
 _REWRITES = (
@@ -74,6 +77,27 @@ def to_mathml(source: str, display: bool = False) -> str:
     text = normalize_latex(source)
     if not text:
         return ""
+    if len(text) < STORED_LENGTH:
+        return _convert(source, text, display)
+    return remembered("printed", ("mathml", text, str(display), _release(),
+                                  source_digest(__file__)),
+                      lambda: _convert(source, text, display))
+
+
+STORED_LENGTH = 2000
+"""Formulas of at least this many characters are converted once and kept on disk (the
+MathML of a 6-DOF arm's Coriolis terms takes seconds): :func:`armkit.store.remembered`,
+keyed by the LaTeX, this module's source and latex2mathml's release."""
+
+
+def _release() -> str:
+    try:
+        return importlib.metadata.version("latex2mathml")
+    except importlib.metadata.PackageNotFoundError:  # pragma: no cover - a dependency
+        return "unknown"
+
+
+def _convert(source: str, text: str, display: bool) -> str:
     try:
         markup = convert(text, display="block" if display else "inline")
     except Exception:  # latex2mathml raises many types; any of them means "cannot read"

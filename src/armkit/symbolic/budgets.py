@@ -28,6 +28,8 @@ from typing import Any, Literal
 
 import sympy as sp
 
+from armkit.symbolic.printed import remembered_text
+
 _OPERATIONS: dict = {}
 _OPERATIONS_MAX = 4096
 
@@ -46,14 +48,19 @@ def operation_count(value: Any) -> int:
     if found is not None:
         return found
     if isinstance(value, sp.MatrixBase):
-        count = int(sum(sp.count_ops(e) for e in value))
+        count = remembered_text("count_ops", value, lambda: int(sum(_count(e) for e in value)))
     else:
-        count = int(sp.count_ops(value))
+        count = _count(value)
     if key is not None:
         if len(_OPERATIONS) >= _OPERATIONS_MAX:
             _OPERATIONS.clear()
         _OPERATIONS[key] = count
     return count
+
+def _count(expr: Any) -> int:
+    """``sympy.count_ops`` of one expression, kept on disk when it is large."""
+    return remembered_text("count_ops", expr, lambda: int(sp.count_ops(expr)))
+
 
 TidyStrategy = Literal["trigsimp", "joint-sums", "product-to-sum", "factor", "expand",
                        "spatial-chain"]

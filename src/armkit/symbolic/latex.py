@@ -14,6 +14,8 @@ import numpy as np
 import sympy as sp
 from sympy.printing.latex import LatexPrinter
 
+from armkit.symbolic.printed import remembered_text
+
 _JOINT = re.compile(r"^q(\d+)$")
 _DOT = re.compile(r"^(d{1,2})q(\d+)$")
 _INDEXED = re.compile(r"^([A-Za-z]+?)_?(\d+)$")
@@ -87,13 +89,19 @@ def latex(expr: sp.Basic | sp.MatrixBase, **settings) -> str:
         key = (expr, tuple(sorted(settings.items())))
         found = _PRINTED.get(key)
     except TypeError:  # a mutable matrix or unhashable settings: print it
-        return TextbookLatexPrinter(settings).doprint(expr)
+        return _print(expr, settings)
     if found is None:
-        found = TextbookLatexPrinter(settings).doprint(expr)
+        found = _print(expr, settings)
         if len(_PRINTED) >= _PRINTED_MAX:
             _PRINTED.clear()
         _PRINTED[key] = found
     return found
+
+
+def _print(expr: sp.Basic | sp.MatrixBase, settings: dict) -> str:
+    """Print ``expr``; a large one is kept on disk (:mod:`armkit.symbolic.printed`)."""
+    return remembered_text("latex", expr, lambda: TextbookLatexPrinter(settings).doprint(expr),
+                           repr(sorted(settings.items(), key=lambda kv: kv[0])))
 
 
 _PRINTED: dict = {}

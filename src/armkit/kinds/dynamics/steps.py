@@ -15,13 +15,13 @@ from armkit.model import Robot
 from armkit.model.coefficients import DynamicCoefficients
 from armkit.model.equations import EquationsOfMotion
 from armkit.results import Step
-from armkit.symbolic.budgets import DYNAMICS_STEP_PRINT
+from armkit.symbolic.budgets import DYNAMICS_STEP_PRINT, operation_count
 from armkit.symbolic.latex import latex
 
 
 def printable(matrix: sp.MatrixBase) -> bool:
     """Whether every entry of ``matrix`` is small enough to print (DYNAMICS_STEP_PRINT)."""
-    return all(DYNAMICS_STEP_PRINT.allows(sp.count_ops(e)) for e in matrix)
+    return all(DYNAMICS_STEP_PRINT.allows(operation_count(e)) for e in matrix)
 
 
 def kinetic_energy_step(robot: Robot) -> Step:
