@@ -7,7 +7,8 @@ batch axes, and the result has shape ``batch + matrix.shape``. The generated cod
 1. evaluates ``cos``/``sin`` of each input angle once and every ``cos(k.q)``,
    ``sin(k.q)`` of an integer combination by angle-addition recurrences (products,
    no further transcendental calls); the numba kernel takes the inputs' ``cos``/``sin``
-   a block of states at a time from a branch-free, vectorizable routine (``_trig``),
+   a block of states at a time from a branch-free, vectorizable routine
+   (:func:`armkit.numeric.trigkernel.trig_columns`, compiled once for all kernels),
 2. shares common subexpressions (``sympy.cse``),
 3. runs as a numba kernel (a loop over the batch that releases the GIL; large batches
    are split over one thread per core) or, without numba, as vectorized NumPy.
@@ -26,6 +27,7 @@ import importlib.abc
 import importlib.util
 import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable, Literal, Mapping, Protocol, Sequence
 
 import numpy as np
@@ -35,7 +37,10 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from armkit.display import RichDisplay
 from armkit.errors import MissingValueError
+from armkit.numeric import straight
 from armkit.numeric.cache import cache_dir, write_atomic
+from armkit.store import entry_key, read_entry, source_digest, write_entry
+from armkit.symbolic.printed import expression_digest
 
 Backend = Literal["auto", "numba", "numpy"]
 _FLOAT = np.dtype(np.float64)
@@ -149,120 +154,110 @@ def _generate(entries, printer) -> _Code:
 _TRIG_BLOCK = 256
 """States per block whose joint-angle sines and cosines are computed in one vectorized pass."""
 
-_TRIG_CORE = """\
-k = math.floor(v * 0.6366197723675814 + 0.5)
-r = ((v - k * 1.57079632673412561417) - k * 6.07710050630396597660e-11
-     - k * 2.02226624871116645580e-21)
-z = r * r
-sn = r + (z * r) * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
-     + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
-     + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))))
-cs = 1.0 - (0.5 * z - (z * z) * (4.16666666666666019037e-02
-     + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
-     + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
-     + z * -1.13596475577881948265e-11))))))
-n = numpy.int64(k)
-a = cs if n & 1 else sn
-b = sn if n & 1 else cs
-"""
-"""sin and cos of ``v``: Cody-Waite reduction by pi/2 and fdlibm's kernel polynomials
-(within 2 ulp of libm); the sine is ``-a if n & 2 else a``, the cosine ``-b if (n + 1) & 2
-else b``."""
-
-
-def _indent(text: str, spaces: int) -> str:
-    return "".join(" " * spaces + line + "\n" for line in text.splitlines())
-
-
-_TRIG_SOURCE = f'''
-def _trig(x, s, c):
-    # sin and cos of x[i] into s[i], c[i], branch-free so LLVM vectorizes the loop;
-    # |x| > 1e5, inf and nan fall back to libm.
-    for i in range(x.shape[0]):
-        v = x[i]
-{_indent(_TRIG_CORE, 8)}\
-        s[i] = -a if n & 2 else a
-        c[i] = -b if (n + 1) & 2 else b
-    for i in range(x.shape[0]):
-        if not abs(x[i]) <= 1e5:
-            s[i] = math.sin(x[i])
-            c[i] = math.cos(x[i])
-
-
-def _trig1(v):
-    # (sin v, cos v) of one angle, the same arithmetic as _trig
-    if not abs(v) <= 1e5:
-        return math.sin(v), math.cos(v)
-{_indent(_TRIG_CORE, 4)}\
-    return (-a if n & 2 else a), (-b if (n + 1) & 2 else b)
-'''
-
-
 def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
                    trig: Sequence[tuple[int, int]] = (), shape: tuple[int, ...] = (1,)) -> str:
     """Source of the generated module.
 
     ``trig``: the inputs ``(k, i)`` whose ``cos``/``sin`` the scalar code reads as
-    ``_c{k}_{i}``/``_s{k}_{i}``, computed a block at a time by ``_trig``.
+    ``_s{k}_{i}``/``_c{k}_{i}``, computed a block at a time by ``_trig_columns``. When the
+    scalar code is plain arithmetic (:func:`armkit.numeric.straight.supported`), the numba
+    kernels run it as one emitted body (``_body``, ``_body1``) instead of numba's lowering
+    of each statement.
     """
     args = ", ".join(f"a{k}" for k in range(len(sizes))) + ", out"
     loads = [f"_a{k}_{i} = a{k}[_b, {i}]" for k, size in enumerate(sizes) for i in range(size)]
-    body = [f"{name} = {value}" for name, value in code.statements]
-    body += [f"out[_b, {i}] = {value}" for i, value in enumerate(code.outputs)]
+    names = [f"_a{k}_{i}" for k, size in enumerate(sizes) for i in range(size)]
+    names += [f"_{x}{k}_{i}" for k, i in trig for x in "sc"]
+    emitted = straight.supported(code.statements, code.outputs)
+    arrays = "(" + "".join(f"a{k}, " for k in range(len(sizes))) + ")"
+    if emitted:
+        body = [f"_body({arrays}, {'_t' if trig else 'out'}, out, _b, {'_j' if trig else 0})"]
+        loads, tloads_needed = [], False
+    else:
+        tloads_needed = True
+        body = [f"{name} = {value}" for name, value in code.statements]
+        body += [f"out[_b, {i}] = {value}" for i, value in enumerate(code.outputs)]
     vloads = [f"_a{k}_{i} = a{k}[:, {i}]" for k, size in enumerate(sizes) for i in range(size)]
     vbody = [f"{name} = {value}" for name, value in numpy_code.statements]
     vbody += [f"out[:, {i}] = {value}" for i, value in enumerate(numpy_code.outputs)]
     vinner = "\n".join("    " + line for line in vloads + vbody)
-    single = _single_body(code, body[:len(code.statements)], sizes, trig, shape)
+    single = _single_body(code, names if emitted else None, sizes, trig, shape)
     if trig:
         head = ["_n = out.shape[0]",
                 f"_t = numpy.empty(({2 * len(trig)}, min(_n, {_TRIG_BLOCK})))",
                 f"for _b0 in range(0, _n, {_TRIG_BLOCK}):",
                 f"    _m = min({_TRIG_BLOCK}, _n - _b0)"]
-        head += [f"    _trig(a{k}[_b0:_b0 + _m, {i}], _t[{2 * j}, :_m], _t[{2 * j + 1}, :_m])"
+        head += [f"    _trig_columns(a{k}, {i}, _b0, _m, _t, {2 * j})"
                  for j, (k, i) in enumerate(trig)]
         head += ["    for _j in range(_m):", "        _b = _b0 + _j"]
         tloads = [f"_s{k}_{i}, _c{k}_{i} = _t[{2 * j}, _j], _t[{2 * j + 1}, _j]"
-                  for j, (k, i) in enumerate(trig)]
+                  for j, (k, i) in enumerate(trig)] if tloads_needed else []
         inner = "\n".join(["    " + line for line in head]
                           + ["            " + line for line in loads + tloads + body])
         loop = f"def loop({args}):\n{inner}\n\n\n"
-        jit = "numba.njit(cache=True, nogil=True, fastmath={'contract'})"
-        jit_trig = f"    _trig = {jit}(_trig)\n    _trig1 = {jit}(_trig1)\n"
+        jit_trig = ("    from armkit.numeric.trigkernel import trig_columns as _trig_columns\n"
+                    "    from armkit.numeric.trigkernel import trig_one as _trig1\n")
     else:
         inner = "\n".join("        " + line for line in loads + body)
         loop = f"def loop({args}):\n    for _b in range(out.shape[0]):\n{inner}\n\n\n"
         jit_trig = ""
+    bodies = ""
+    if emitted:
+        cells = [tuple(int(c) for c in np.unravel_index(i, shape))
+                 for i in range(len(code.outputs))]
+        bodies = (f"    _STATEMENTS = {tuple(code.statements)!r}\n"
+                  f"    _OUTPUTS = {tuple(code.outputs)!r}\n"
+                  f"    _body = straight_body({tuple(names)!r}, _STATEMENTS, _OUTPUTS,\n"
+                  f"                          {tuple((i,) for i in range(len(code.outputs)))!r},\n"
+                  f"                          {tuple(trig)!r})\n"
+                  f"    _body1 = straight_body({tuple(names)!r}, _STATEMENTS, _OUTPUTS,\n"
+                  f"                           {tuple(cells)!r})\n")
     return (f'"""Generated by armkit.numeric.compile; do not edit."""\n'
+            f"# emitter and trigonometry: {_EMITTER_DIGEST}\n"
             f"import math\nimport numpy\n\n\n"
             f"def vectorized({args}):\n{vinner}\n\n\n"
-            + (_TRIG_SOURCE.lstrip("\n") + "\n\n" if trig else "")
             + loop
             + f"def single({args}):\n{single}\n\n\n"
-            + f"try:\n    import numba\n{jit_trig}"
-            f"    serial = numba.njit(cache=True, nogil=True,\n"
-            f"                        fastmath={{'contract', 'reassoc', 'nsz', 'arcp'}})(loop)\n"
-            f"    one = numba.njit(cache=True, nogil=True,\n"
-            f"                     fastmath={{'contract', 'reassoc', 'nsz', 'arcp'}})(single)\n"
-            f"except (ImportError, RuntimeError):  # no numba, or no file to cache in\n"
-            f"    serial = one = None\n")
+            + "try:\n    import numba\n"
+            + ("    from armkit.numeric.straight import straight_body\n" if emitted else "")
+            + bodies + jit_trig
+            + "    serial = numba.njit(cache=True, nogil=True,\n"
+            "                        fastmath={'contract', 'reassoc', 'nsz', 'arcp'})(loop)\n"
+            "    one = numba.njit(cache=True, nogil=True,\n"
+            "                     fastmath={'contract', 'reassoc', 'nsz', 'arcp'})(single)\n"
+            "except (ImportError, RuntimeError):  # no numba, or no file to cache in\n"
+            "    serial = one = None\n")
 
 
-def _single_body(code: _Code, statements: list[str], sizes: Sequence[int],
+_EMITTER_DIGEST = source_digest(straight.__file__,
+                                Path(straight.__file__).with_name("trigkernel.py"))[:16]
+"""Part of every kernel's source (so of its file name): numba's disk cache of a kernel,
+which holds the emitted body and the trigonometry it calls, is never reused after either
+changed."""
+
+
+def _single_body(code: _Code, names: list[str] | None, sizes: Sequence[int],
                  trig: Sequence[tuple[int, int]], shape: tuple[int, ...]) -> str:
     """Body of the generated one-state function ``single`` (indented, without its header).
 
     One state: 1-D inputs, the output in the matrix's own shape, scalar sin/cos from the
-    same polynomials as the block routine.
+    same polynomials as the block routine; ``names``: the inputs of the emitted body
+    ``_body1`` (``None``: the statements as Python).
     """
     sloads = [f"_a{k}_{i} = a{k}[{i}]" for k, size in enumerate(sizes) for i in range(size)]
     sloads += [f"_s{k}_{i}, _c{k}_{i} = _trig1(_a{k}_{i})" for k, i in trig]
-    cells = [", ".join(map(str, np.unravel_index(i, shape))) for i in range(len(code.outputs))]
-    sbody = [f"out[{cell}] = {value}" for cell, value in zip(cells, code.outputs, strict=True)]
+    if names is not None:
+        sbody = [f"_body1(({', '.join(names)},), out, 0)"]
+    else:
+        cells = [", ".join(map(str, np.unravel_index(i, shape)))
+                 for i in range(len(code.outputs))]
+        sbody = [f"{name} = {value}" for name, value in code.statements]
+        sbody += [f"out[{cell}] = {value}"
+                  for cell, value in zip(cells, code.outputs, strict=True)]
     check = " or ".join(f"a{k}.shape[0] != {size}" for k, size in enumerate(sizes))
     sloads = [f"if {check} or out.shape != {tuple(shape)}:",
               "    raise ValueError('wrong input length or output shape')"] + sloads
-    return "\n".join("    " + line for line in sloads + statements + sbody)
+    return "\n".join("    " + line for line in sloads + sbody)
 
 
 class _MemoryLoader(importlib.abc.SourceLoader):
@@ -501,10 +496,94 @@ def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp
     >>> f(np.array([[0.0, 0.0], [np.pi / 3, 2.0]])).round(6).tolist()
     [[[1.0, 0.0]], [[-0.995548, 2.0]]]
     """
+    chosen = resolve_backend(backend)
+    parts = source_key(matrix, inputs, params, chosen)
+    if parts is not None:
+        stored = stored_function(parts)
+        if stored is not None:
+            return stored
+    compiled = _compile(matrix, inputs, params, chosen, what)
+    if parts is not None:
+        store_function(parts, compiled)
+    return compiled
+
+
+def resolve_backend(backend: Backend) -> Literal["numba", "numpy"]:
+    """Return ``"numba"`` or ``"numpy"`` for ``backend`` (``"auto"``: numba if installed)."""
     if backend == "auto":
-        backend = "numba" if numba_available() else "numpy"
+        return "numba" if numba_available() else "numpy"
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
+    return backend
+
+
+def source_key(matrix, inputs, params, backend: str) -> tuple[str, ...] | None:
+    """Return the key parts of a generated source on disk (``None``: not stored).
+
+    The structural digest of the matrix and of the input symbols, the parameter values
+    (full precision), the backend and the source of this module: anything that changes
+    the generated code changes the key.
+    """
+    value = sp.ImmutableMatrix(matrix) if isinstance(matrix, sp.MatrixBase) else matrix
+    found = expression_digest((value, tuple(tuple(g) for g in inputs)))
+    if found is None or found[1] < STORED_NODES:
+        return None
+    values = sorted((f"{_symbol_digest(k)}={float(v)!r}" for k, v in (params or {}).items()))
+    return ("kernel-source", found[0], repr(values), backend, _code_digest(), sp.__version__)
+
+
+STORED_NODES = 200
+"""Matrices of at least this many nodes keep their generated source on disk (smaller ones
+generate faster than a file is read)."""
+
+
+def _symbol_digest(symbol) -> str:
+    found = expression_digest(symbol)
+    return found[0] if found is not None else repr(symbol)
+
+
+def _code_digest() -> str:
+    if not _CODE:
+        _CODE.append(source_digest(__file__, straight.__file__))
+    return _CODE[0]
+
+
+_CODE: list[str] = []
+
+
+def stored_function(parts: Sequence[str]) -> CompiledFunction | None:
+    """Return the function whose generated source is stored under ``parts`` (else ``None``)."""
+    key = entry_key(parts)
+    found = _STORED.get(key)
+    if found is not None:
+        return found
+    entry = read_entry("kernel-sources", key)
+    if not (isinstance(entry, dict) and entry.get("format") == 1):
+        return None
+    backend = entry["backend"]
+    module = _load(entry["source"], on_disk=backend == "numba")
+    if backend == "numba" and module.serial is None:
+        backend = "numpy"
+    compiled = CompiledFunction(tuple(entry["shape"]), tuple(entry["sizes"]), backend,
+                                entry["source"], entry["operations"], module)
+    _STORED[key] = compiled
+    return compiled
+
+
+def store_function(parts: Sequence[str], compiled: CompiledFunction) -> None:
+    """Keep the generated source of ``compiled`` on disk (see :func:`stored_function`)."""
+    key = entry_key(parts)
+    _STORED[key] = compiled
+    write_entry("kernel-sources", key, {
+        "format": 1, "backend": compiled.backend, "shape": compiled.shape,
+        "sizes": compiled.sizes, "source": compiled.source, "operations": compiled.operations})
+
+
+_STORED: dict[str, CompiledFunction] = {}
+
+
+def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunction:
+    """Generate, load and wrap the kernel of ``matrix`` (the work of :func:`compile_matrix`)."""
     shape, entries, symbols = _prepare(matrix, inputs, params, what)
     key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries))
     found = _COMPILED_MATRICES.get(key)

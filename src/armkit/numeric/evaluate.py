@@ -20,7 +20,16 @@ from armkit.display import RichDisplay
 from armkit.model.equations import EquationsOfMotion
 from armkit.model.kinematics import geometric_jacobian, time_derivative
 from armkit.numeric.cache import cached_dynamics, content_key
-from armkit.numeric.compile import Backend, CompiledFunction, compile_matrix, substitute
+from armkit.numeric.compile import (
+    Backend,
+    CompiledFunction,
+    compile_matrix,
+    resolve_backend,
+    store_function,
+    stored_function,
+    substitute,
+)
+from armkit.symbolic.printed import expression_digest
 
 
 def numeric_function(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp.Symbol]],
@@ -159,11 +168,16 @@ def _dynamics_sources(eom: EquationsOfMotion) -> dict[str, Callable[[], tuple]]:
     robot = eom.robot
     q, dq, ddq = robot.q, robot.dq, robot.ddq
 
+    formed: list[sp.Matrix] = []
+
     def coriolis() -> sp.Matrix:
         # c = (dq^T C_k dq)_k and u = M ddq + c + g: CSE shares more in these forms than in
-        # the collected ones (Puma 560: 1,585 instead of 2,188 operations for u)
-        v = sp.Matrix(dq)
-        return sp.Matrix([(v.T * sp.Matrix(C) * v)[0, 0] for C in eom.christoffel])
+        # the collected ones (Puma 560: 1,585 instead of 2,188 operations for u); formed
+        # once for both
+        if not formed:
+            v = sp.Matrix(dq)
+            formed.append(sp.Matrix([(v.T * sp.Matrix(C) * v)[0, 0] for C in eom.christoffel]))
+        return formed[0]
 
     def torque() -> sp.Matrix:
         u = sp.Matrix(eom.M) * sp.Matrix(ddq) + coriolis() + sp.Matrix(eom.g)
@@ -188,15 +202,26 @@ class _LazyFunctions(Mapping[str, CompiledFunction]):
     """
 
     def __init__(self, sources: dict[str, Callable[[], tuple]], params: Mapping,
-                 backend: Backend):
+                 backend: Backend, model_key: str = ""):
         self._sources, self._params, self._backend = sources, dict(params), backend
+        self._model_key = model_key
         self._built: dict[str, CompiledFunction] = {}
 
     def __getitem__(self, name: str) -> CompiledFunction:
         if name not in self._built:
-            matrix, inputs = self._sources[name]()
-            self._built[name] = compile_matrix(matrix, inputs, params=self._params,
-                                               backend=self._backend, what=name)
+            # the generated source of this model's function, kept on disk by the model's
+            # content key: a later run neither forms the matrix nor generates code again
+            backend = resolve_backend(self._backend)
+            parts = (("dynamics-kernel", self._model_key, name, backend)
+                     if self._model_key else None)
+            found = stored_function(parts) if parts is not None else None
+            if found is None:
+                matrix, inputs = self._sources[name]()
+                found = compile_matrix(matrix, inputs, params=self._params, backend=backend,
+                                       what=name)
+                if parts is not None:
+                    store_function(parts, found)
+            self._built[name] = found
         return self._built[name]
 
     def __iter__(self):
@@ -241,8 +266,21 @@ def compile_dynamics(model, params: Mapping[sp.Symbol, float] | None = None, *,
     if key not in _COMPILED:
         eom = eom if eom is not None else cached_dynamics(robot)
         _COMPILED[key] = CompiledDynamics(robot.n, _LazyFunctions(
-            _dynamics_sources(eom), params, backend))
+            _dynamics_sources(eom), params, backend, _model_key(key[0], model, eom)))
     return _COMPILED[key]
+
+
+def _model_key(robot_key: str, model, eom: EquationsOfMotion) -> str:
+    """Return the key of a model's stored kernels (``""``: not stored).
+
+    A robot's equations come from :func:`cached_dynamics` and its content key names them;
+    equations given directly are named by their own content as well.
+    """
+    if not isinstance(model, EquationsOfMotion):
+        return robot_key
+    found = expression_digest((eom.M, eom.g, eom.S, tuple(eom.christoffel),
+                               eom.friction if eom.friction is not None else sp.S.Zero))
+    return f"{robot_key}:{found[0]}" if found is not None else ""
 
 
 def numeric_dynamics(eom: EquationsOfMotion,
