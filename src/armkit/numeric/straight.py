@@ -135,7 +135,8 @@ def straight_body(inputs: Sequence[str], statements: Sequence[tuple[str, str]],
             trig_array = context.make_array(trig_type)(context, builder, trig_value)
             names = {}
             for name in inputs:  # _a{k}_{i}: a{k}[row, i]; _s/_c{k}_{i}: trig[2j(+1), column]
-                kind, k, i = name[1], *map(int, name[2:].split("_"))
+                kind = name[1]
+                k, i = (int(part) for part in name[2:].split("_"))
                 if kind == "a":
                     array_type = sig.args[0][k]
                     array = context.make_array(array_type)(
