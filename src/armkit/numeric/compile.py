@@ -96,12 +96,15 @@ def _angle_vector(arg: sp.Expr, angles: Sequence[sp.Symbol]) -> tuple[int, ...] 
     return tuple(coefficients[a] for a in angles)
 
 
-def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
+def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol],
+                  rename: Mapping[sp.Symbol, sp.Symbol] | None = None):
     """Replace ``cos``/``sin`` of integer angle combinations by recurrence symbols.
 
     The symbols are computed with angle-addition recurrences; returns
-    ``(prelude, replaced entries)``.
+    ``(prelude, replaced entries)``, with the symbols renamed by ``rename`` (in the same
+    pass over the entries).
     """
+    rename = dict(rename or {})
     atoms = set().union(*(e.atoms(sp.cos, sp.sin) for e in entries)) if entries else set()
     prelude: list[tuple[sp.Symbol, sp.Expr]] = []
     pairs: dict[tuple, tuple[sp.Expr, sp.Expr]] = {}
@@ -137,6 +140,8 @@ def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
             continue
         c, s = pair(k)
         replacements[atom] = c if isinstance(atom, sp.cos) else s
+    replacements.update(rename)
+    prelude = [(name, value.xreplace(rename)) for name, value in prelude]
     return prelude, [e.xreplace(replacements) for e in entries]
 
 
@@ -463,13 +468,13 @@ def _prepare(matrix, inputs, params, what):
                                 "(give them in [params])")
     rename = {s: sp.Symbol(f"_a{k}_{i}", real=True) for k, group in enumerate(inputs)
               for i, s in enumerate(group)}
-    entries = [sp.S(e).xreplace(rename) for e in m]
-    return m.shape, entries, [rename[s] for s in flat]
+    return m.shape, [sp.S(e) for e in m], flat, rename
 
 
 def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp.Symbol]],
                    *, params: Mapping[sp.Symbol, float] | None = None,
-                   backend: Backend = "auto", what: str = "expression") -> CompiledFunction:
+                   backend: Backend = "auto", what: str = "expression",
+                   remember: bool = True) -> CompiledFunction:
     """Compile ``matrix`` into a fast batched function of the input groups.
 
     Parameters
@@ -483,6 +488,10 @@ def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp
         ``"auto"``: numba when installed, else NumPy.
     what : str
         Name used in error messages.
+    remember : bool
+        Keep the generated source on disk under the matrix's content (:func:`source_key`),
+        so another process skips the code generation; a caller with a key of its own
+        (:func:`armkit.numeric.evaluate.compile_dynamics`) passes ``False``.
 
     Raises
     ------
@@ -497,7 +506,7 @@ def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp
     [[[1.0, 0.0]], [[-0.995548, 2.0]]]
     """
     chosen = resolve_backend(backend)
-    parts = source_key(matrix, inputs, params, chosen)
+    parts = source_key(matrix, inputs, params, chosen) if remember else None
     if parts is not None:
         stored = stored_function(parts)
         if stored is not None:
@@ -584,19 +593,28 @@ _STORED: dict[str, CompiledFunction] = {}
 
 def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunction:
     """Generate, load and wrap the kernel of ``matrix`` (the work of :func:`compile_matrix`)."""
-    shape, entries, symbols = _prepare(matrix, inputs, params, what)
-    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries))
+    shape, entries, flat, rename = _prepare(matrix, inputs, params, what)
+    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(flat), tuple(entries))
     found = _COMPILED_MATRICES.get(key)
     if found is not None:  # the same matrix (after substitution) compiled before
         return found
-    statements, outputs = _reduce(entries, symbols)
+    statements, outputs = _reduce(entries, flat, rename)
+    symbols = [rename[s] for s in flat]
     operations = sum(sp.count_ops(e) for _, e in statements) + sum(map(sp.count_ops, outputs))
     sizes = tuple(len(g) for g in inputs)
     used, trig_names = _trig_inputs(statements, outputs, symbols, sizes)
     scalar = _generate(([(s, e.xreplace(trig_names)) for s, e in statements],
                         [e.xreplace(trig_names) for e in outputs]),
                        PythonCodePrinter({"fully_qualified_modules": True}))
-    vector = _generate((statements, outputs), NumPyPrinter({"fully_qualified_modules": True}))
+    if straight.supported(scalar.statements, scalar.outputs):
+        # plain arithmetic runs on arrays as written: NumPy only computes the trig inputs
+        vector = _Code(tuple((str(trig_names[f(symbols[sum(sizes[:k]) + i])]),
+                              f"numpy.{f.__name__}(_a{k}_{i})")
+                             for k, i in used for f in (sp.sin, sp.cos)) + scalar.statements,
+                       scalar.outputs)
+    else:
+        vector = _generate((statements, outputs),
+                           NumPyPrinter({"fully_qualified_modules": True}))
     source = _kernel_source(scalar, vector, sizes, used, tuple(shape))
     module = _load(source, on_disk=backend == "numba")
     if backend == "numba" and module.serial is None:
@@ -608,13 +626,14 @@ def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunctio
     return compiled
 
 
-def _reduce(entries, symbols):
+def _reduce(entries, symbols, rename):
     """Return the ordered assignments and the output expressions after CSE.
 
     The trig recurrences of :func:`_trig_prelude` join the common subexpressions, and
-    :func:`_order` sorts them all so that each is assigned before it is read.
+    :func:`_order` sorts them all so that each is assigned before it is read; the inputs
+    ``symbols`` are renamed by ``rename`` in the same pass.
     """
-    prelude, replaced = _trig_prelude(entries, symbols)
+    prelude, replaced = _trig_prelude(entries, symbols, rename)
     replacements, reduced = sp.cse([e for _, e in prelude] + replaced,
                                    symbols=sp.numbered_symbols("_t"))
     head = [(s, e) for s, e in replacements]

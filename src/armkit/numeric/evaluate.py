@@ -218,7 +218,7 @@ class _LazyFunctions(Mapping[str, CompiledFunction]):
             if found is None:
                 matrix, inputs = self._sources[name]()
                 found = compile_matrix(matrix, inputs, params=self._params, backend=backend,
-                                       what=name)
+                                       what=name, remember=parts is None)
                 if parts is not None:
                     store_function(parts, found)
             self._built[name] = found
