@@ -96,15 +96,12 @@ def _angle_vector(arg: sp.Expr, angles: Sequence[sp.Symbol]) -> tuple[int, ...] 
     return tuple(coefficients[a] for a in angles)
 
 
-def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol],
-                  rename: Mapping[sp.Symbol, sp.Symbol] | None = None):
+def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
     """Replace ``cos``/``sin`` of integer angle combinations by recurrence symbols.
 
     The symbols are computed with angle-addition recurrences; returns
-    ``(prelude, replaced entries)``, with the symbols renamed by ``rename`` (in the same
-    pass over the entries).
+    ``(prelude, replaced entries)``.
     """
-    rename = dict(rename or {})
     atoms = set().union(*(e.atoms(sp.cos, sp.sin) for e in entries)) if entries else set()
     prelude: list[tuple[sp.Symbol, sp.Expr]] = []
     pairs: dict[tuple, tuple[sp.Expr, sp.Expr]] = {}
@@ -140,8 +137,6 @@ def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol],
             continue
         c, s = pair(k)
         replacements[atom] = c if isinstance(atom, sp.cos) else s
-    replacements.update(rename)
-    prelude = [(name, value.xreplace(rename)) for name, value in prelude]
     return prelude, [e.xreplace(replacements) for e in entries]
 
 
@@ -468,7 +463,7 @@ def _prepare(matrix, inputs, params, what):
                                 "(give them in [params])")
     rename = {s: sp.Symbol(f"_a{k}_{i}", real=True) for k, group in enumerate(inputs)
               for i, s in enumerate(group)}
-    return m.shape, [sp.S(e) for e in m], flat, rename
+    return m.shape, [sp.S(e).xreplace(rename) for e in m], [rename[s] for s in flat]
 
 
 def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp.Symbol]],
@@ -593,13 +588,12 @@ _STORED: dict[str, CompiledFunction] = {}
 
 def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunction:
     """Generate, load and wrap the kernel of ``matrix`` (the work of :func:`compile_matrix`)."""
-    shape, entries, flat, rename = _prepare(matrix, inputs, params, what)
-    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(flat), tuple(entries))
+    shape, entries, symbols = _prepare(matrix, inputs, params, what)
+    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries))
     found = _COMPILED_MATRICES.get(key)
     if found is not None:  # the same matrix (after substitution) compiled before
         return found
-    statements, outputs = _reduce(entries, flat, rename)
-    symbols = [rename[s] for s in flat]
+    statements, outputs = _reduce(entries, symbols)
     operations = sum(sp.count_ops(e) for _, e in statements) + sum(map(sp.count_ops, outputs))
     sizes = tuple(len(g) for g in inputs)
     used, trig_names = _trig_inputs(statements, outputs, symbols, sizes)
@@ -626,14 +620,13 @@ def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunctio
     return compiled
 
 
-def _reduce(entries, symbols, rename):
+def _reduce(entries, symbols):
     """Return the ordered assignments and the output expressions after CSE.
 
     The trig recurrences of :func:`_trig_prelude` join the common subexpressions, and
-    :func:`_order` sorts them all so that each is assigned before it is read; the inputs
-    ``symbols`` are renamed by ``rename`` in the same pass.
+    :func:`_order` sorts them all so that each is assigned before it is read.
     """
-    prelude, replaced = _trig_prelude(entries, symbols, rename)
+    prelude, replaced = _trig_prelude(entries, symbols)
     replacements, reduced = sp.cse([e for _, e in prelude] + replaced,
                                    symbols=sp.numbered_symbols("_t"))
     head = [(s, e) for s, e in replacements]
