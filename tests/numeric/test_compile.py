@@ -221,3 +221,39 @@ def test_equal_matrices_compile_once_per_process():
                            backend="numpy")
     assert other is not first
     np.testing.assert_allclose(other(np.array([0.0, 1.0])) - first(np.array([0.0, 1.0])), 1.0)
+
+
+def test_generated_sources_are_kept_on_disk_by_content(tmp_path, monkeypatch):
+    from armkit.numeric.compile import source_key
+    from armkit.store import entry_key, read_entry
+
+    monkeypatch.setenv("ARMKIT_CACHE_DIR", str(tmp_path))
+    x, y, k = sp.symbols("x y k", real=True)
+    matrix = sp.Matrix([[sum(sp.cos(i * x + y) * y**i / (i + 1) for i in range(1, 20)) * k]])
+    f = compile_matrix(matrix, [(x, y)], params={k: 0.3}, backend="numpy")
+    parts = source_key(matrix, [(x, y)], {k: 0.3}, "numpy")
+    assert parts is not None
+    entry = read_entry("kernel-sources", entry_key(parts))
+    assert entry["source"] == f.source and entry["operations"] == f.operations
+    assert source_key(matrix, [(x, y)], {k: 0.4}, "numpy") != parts  # other values
+    assert source_key(matrix, [(y, x)], {k: 0.3}, "numpy") != parts  # other input order
+    assert compile_matrix(matrix, [(x, y)], params={k: 0.3}, backend="numpy") is f
+
+
+@pytest.mark.slow  # compiles two numba kernels
+@pytest.mark.skipif(not numba_available(), reason="numba is not installed")
+def test_emitted_bodies_compute_what_the_python_statements_do():
+    from armkit.numeric import straight
+
+    x, y, z = sp.symbols("x y z", real=True)
+    matrix = sp.Matrix([[x**3 - 2 * y / z, -(x * y) ** 2 + x**-2],
+                        [sp.cos(x) * sp.sin(2 * x + y) / 3, 1.5 - z * sp.cos(y) ** 4]])
+    f = compile_matrix(matrix, [(x, y), (z,)], backend="numba")
+    assert "_body(" in f.source and "_body1(" in f.source  # the emitted form was used
+    rng = np.random.default_rng(3)
+    a, b = rng.uniform(0.5, 2.0, (300, 2)), rng.uniform(0.5, 2.0, (300, 1))
+    expected = lambdified(matrix, [(x, y), (z,)])(a, b)
+    np.testing.assert_allclose(f(a, b), expected, rtol=1e-13)
+    np.testing.assert_allclose(f(a[7], b[7]), expected[7], rtol=1e-13)  # one-state kernel
+    assert not straight.supported([], ["math.sqrt(_a0_0)"])
+    assert not straight.supported([("_t0", "_a0_0 ** 0.5")], ["_t0"])

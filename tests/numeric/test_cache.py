@@ -1,0 +1,56 @@
+"""The derivation cache gives back exactly what the cold run derived."""
+
+from __future__ import annotations
+
+import pytest
+import sympy as sp
+
+from armkit.model.urdf import load_urdf
+from armkit.numeric.cache import cached_dynamics, content_key
+
+URDF = ('<?xml version="1.0"?><robot name="tilted">'
+        + "".join(f'<link name="{name}"><inertial><origin xyz="{xyz}" rpy="0 0 0"/>'
+                  f'<mass value="{m}"/><inertia ixx="{i[0]}" iyy="{i[1]}" izz="{i[2]}" '
+                  'ixy="0" ixz="0" iyz="0"/></inertial></link>'
+                  for name, xyz, m, i in (("base", "0 0 0", 1, (1, 1, 1)),
+                                          ("a", "0.1 0.02 0", 1.2, (0.1, 0.2, 0.3)),
+                                          ("b", "0 0.1 0.05", 0.8, (0.05, 0.04, 0.03)),
+                                          ("c", "0.05 0 0.1", 0.5, (0.01, 0.02, 0.015))))
+        + "".join(f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+                  f'<child link="{child}"/><origin xyz="{xyz}" rpy="{rpy}"/>'
+                  f'<axis xyz="{axis}"/><limit lower="-3" upper="3" effort="1" velocity="1"/>'
+                  '</joint>'
+                  for name, parent, child, xyz, rpy, axis in (
+                      ("j1", "base", "a", "0 0 0.3", "0 0 0", "0 0 1"),
+                      ("j2", "a", "b", "0.4 0 0", "1.5707963 0 0", "0 0 1"),
+                      ("j3", "b", "c", "0.3 0.1 0", "0 0.3 0", "0 1 0")))
+        + "</robot>")
+
+
+@pytest.mark.slow  # a 3-DOF spatial derivation
+def test_a_warm_derivation_is_the_cold_one_node_for_node(tmp_path, monkeypatch):
+    # this chain's c and S are built in an unevaluated form that SymPy's ordinary
+    # unpickling would flatten and re-order; the cache must give back the same trees
+    monkeypatch.setenv("ARMKIT_CACHE_DIR", str(tmp_path))
+    path = tmp_path / "tilted.urdf"
+    path.write_text(URDF)
+    robot = load_urdf(path)
+    cold = cached_dynamics(robot, min_seconds=0.0)  # derives (derive_dynamics) and stores
+    assert len(list((tmp_path / "dynamics").glob("*.pickle"))) == 1
+    warm = cached_dynamics(robot, min_seconds=0.0)  # reads the entry
+    assert warm is not cold
+    for name in ("M", "c", "g", "S", "torque", "kinetic", "potential"):
+        assert sp.srepr(getattr(warm, name)) == sp.srepr(getattr(cold, name)), name
+    assert [sp.srepr(C) for C in warm.christoffel] == [sp.srepr(C) for C in cold.christoffel]
+    # and nothing built while reading leaks into later evaluated arithmetic
+    q1 = robot.q[0]
+    assert sp.srepr(2 * (q1 + 1)) == sp.srepr(2 * q1 + 2)
+
+
+def test_the_key_follows_the_model(tmp_path):
+    path = tmp_path / "tilted.urdf"
+    path.write_text(URDF)
+    other = tmp_path / "heavier.urdf"
+    other.write_text(URDF.replace('<mass value="0.5"/>', '<mass value="0.6"/>'))
+    assert content_key(load_urdf(path)) == content_key(load_urdf(path))
+    assert content_key(load_urdf(path)) != content_key(load_urdf(other))
