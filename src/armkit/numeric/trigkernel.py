@@ -24,8 +24,11 @@ _JIT = numba.njit(cache=True, nogil=True, fastmath={"contract"})
 @_JIT
 def trig_columns(x, column, start, count, t, line):  # pragma: no cover - compiled by numba
     """Fill ``t[line, i], t[line + 1, i]`` with the sine and cosine of ``x[start + i, column]``."""
+    s = t[line]  # 1-D views: the loop vectorizes as over plain vectors
+    c = t[line + 1]
+    col = x[start:start + count, column]
     for i in range(count):
-        v = x[start + i, column]
+        v = col[i]
         k = math.floor(v * 0.6366197723675814 + 0.5)
         r = ((v - k * 1.57079632673412561417) - k * 6.07710050630396597660e-11
              - k * 2.02226624871116645580e-21)
@@ -40,13 +43,13 @@ def trig_columns(x, column, start, count, t, line):  # pragma: no cover - compil
         n = numpy.int64(k)
         a = cs if n & 1 else sn
         b = sn if n & 1 else cs
-        t[line, i] = -a if n & 2 else a
-        t[line + 1, i] = -b if (n + 1) & 2 else b
+        s[i] = -a if n & 2 else a
+        c[i] = -b if (n + 1) & 2 else b
     for i in range(count):
-        v = x[start + i, column]
+        v = col[i]
         if not abs(v) <= 1e5:
-            t[line, i] = math.sin(v)
-            t[line + 1, i] = math.cos(v)
+            s[i] = math.sin(v)
+            c[i] = math.cos(v)
 
 
 @_JIT
