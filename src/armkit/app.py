@@ -59,6 +59,7 @@ from armkit.outdir import (
     os_error_text,
     write_manifest,
 )
+from armkit.report.labels import label
 from armkit.results import Figure, ProblemResult, mark_non_finite
 from armkit.spec import DEFAULT_SET, Spec, builtin_sets, load_spec, resolve_builtin
 from armkit.version import __version__
@@ -286,12 +287,33 @@ def _refuse_overflowed(result: ProblemResult) -> None:
                              "too large for double precision (scale them, e.g. other units)")
 
 
+def _reader_path(name: str) -> str:
+    """Return a dotted result path in reader words (:func:`armkit.report.labels.label`).
+
+    Examples
+    --------
+    >>> _reader_path("representative_case.completion_time")
+    'representative case, completion time [s]'
+    >>> _reader_path("Mp_eigenvalues")
+    'eigenvalues of $M_p(q^*)$ [kg]'
+    """
+    parts = []
+    for part in name.split("."):
+        key, _, index = part.partition("[")
+        text = label(key) if key else ""
+        if index:
+            text += f" (row {int(index.rstrip(']').split('][')[0]) + 1})"
+        parts.append(text)
+    return ", ".join(p for p in parts if p)
+
+
 def _without_non_finite(result: ProblemResult) -> ProblemResult:
     """Give every inf or nan result as "undefined", with a finding naming them."""
     marked, names = mark_non_finite(result.results)
     if not names:
         return result
-    shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+    readable = [_reader_path(name) for name in names]
+    shown = "; ".join(readable[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
     finding = (f"Not finite, so given as \"undefined\" instead of numbers: {shown} (a "
                "value past double precision, or a quantity that does not exist here).")
     return replace(result, results=marked, findings=[*result.findings, finding])

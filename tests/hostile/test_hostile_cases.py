@@ -90,7 +90,7 @@ def test_case(path, tmp_path, monkeypatch):
     assert not printed, printed  # no inf / nan exported as a value
     if path.stem == "cartesian-singular-inf":  # inf without an overflow: undefined, named
         assert problem["results"]["Mp_eigenvalues"] == "undefined"
-        assert "Mp_eigenvalues" in findings and 'given as "undefined"' in findings
+        assert "eigenvalues of" in findings and 'given as "undefined"' in findings
     if path.stem == "zero-length-links-cartesian":  # undefined, not a claimed property
         assert "M_p is undefined everywhere" in findings and "isotropic at" not in findings
         assert problem["results"]["Mp"].startswith("undefined")
