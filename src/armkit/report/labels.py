@@ -95,7 +95,8 @@ _TOKENS = {"rms": "RMS", "dq": "joint-velocity", "avoid": "avoidance", "ddq": "a
            "mp": "$M_p$", "q": "$q$", "3d": "3-D", "at": "at", "num": "number of"}
 _UNITS = (("path_error", "[m]"), ("clearance", "[m]"), ("_time", "[s]"), ("time_", "[s]"))
 _SUFFIXES = (("_value", " at the evaluation point $q^*$"), ("_at_t", " at $t^*$"),
-             ("_symbolic", " (symbolic)"), ("_link_parameters", " (link parameters)"))
+             ("_symbolic", " (symbolic)"), ("_link_parameters", " (link parameters)"),
+             ("_deg", " [deg]"))
 _INDEXED = re.compile(r"^(Mp|T|a|m|I|d|l)(\d+)$")
 
 
