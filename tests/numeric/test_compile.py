@@ -249,11 +249,31 @@ def test_emitted_bodies_compute_what_the_python_statements_do():
     matrix = sp.Matrix([[x**3 - 2 * y / z, -(x * y) ** 2 + x**-2],
                         [sp.cos(x) * sp.sin(2 * x + y) / 3, 1.5 - z * sp.cos(y) ** 4]])
     f = compile_matrix(matrix, [(x, y), (z,)], backend="numba")
-    assert "_body(" in f.source and "_body1(" in f.source  # the emitted form was used
+    assert f.compiler == "llvm" and "NATIVE = ((" in f.source  # compiled by LLVM directly
     rng = np.random.default_rng(3)
     a, b = rng.uniform(0.5, 2.0, (300, 2)), rng.uniform(0.5, 2.0, (300, 1))
     expected = lambdified(matrix, [(x, y), (z,)])(a, b)
     np.testing.assert_allclose(f(a, b), expected, rtol=1e-13)
     np.testing.assert_allclose(f(a[7], b[7]), expected[7], rtol=1e-13)  # one-state kernel
+    serial, one = f._module.numba_kernels()  # numba's lowering of the same statements
+    out = np.empty((300, 4))
+    serial(a, b, out)
+    np.testing.assert_allclose(out.reshape(300, 2, 2), expected, rtol=1e-13)
+    single = np.empty((2, 2))
+    one(a[7], b[7], single)
+    np.testing.assert_allclose(single, expected[7], rtol=1e-13)
     assert not straight.supported([], ["math.sqrt(_a0_0)"])
     assert not straight.supported([("_t0", "_a0_0 ** 0.5")], ["_t0"])
+
+
+@pytest.mark.slow  # compiles a numba kernel
+@pytest.mark.skipif(not numba_available(), reason="numba is not installed")
+def test_other_bodies_are_compiled_by_numba():
+    x, y = sp.symbols("x y", real=True)
+    matrix = sp.Matrix([[sp.sqrt(x**2 + 1) * sp.cos(y), sp.sign(y)]])
+    f = compile_matrix(matrix, [(x, y)], backend="numba")
+    assert f.compiler == "numba" and "NATIVE = None" in f.source
+    states = np.random.default_rng(4).uniform(-3, 3, (50, 2))
+    expected = lambdified(matrix, [(x, y)])(states)
+    np.testing.assert_allclose(f(states), expected, rtol=1e-14)
+    np.testing.assert_allclose(f(states[3]), expected[3], rtol=1e-14)
