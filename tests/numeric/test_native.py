@@ -70,10 +70,10 @@ def test_machine_code_is_read_back_from_disk(cache, monkeypatch):
         raise AssertionError("compiled again although the machine code was on disk")
 
     monkeypatch.setattr(native, "_object_code", no_compiling)
-    kernel = native.native_kernel(cache / "kernels", digest, *fast._module.NATIVE)
+    kernel, _ = native.native_kernel(cache / "kernels", digest, *fast._module.NATIVE)
     out = np.empty((300, 4))
-    kernel(300, np.ascontiguousarray(q).ctypes.data, np.ascontiguousarray(v).ctypes.data,
-           out.ctypes.data)
+    q, v = np.ascontiguousarray(q), np.ascontiguousarray(v)
+    kernel(300, *(id(a) + native.DATA_OFFSET for a in (q, v, out)))
     np.testing.assert_array_equal(out.reshape(300, 2, 2), expected)
 
 
@@ -92,12 +92,12 @@ def test_a_damaged_machine_code_file_is_compiled_again(cache, monkeypatch, damag
     compiled = []
     real = native._object_code
     monkeypatch.setattr(native, "_object_code", lambda ir: compiled.append(ir) or real(ir))
-    kernel = native.native_kernel(cache / "kernels", digest, *fast._module.NATIVE)
+    kernel, _ = native.native_kernel(cache / "kernels", digest, *fast._module.NATIVE)
     assert len(compiled) == 1
     assert native._read_object(path) is not None  # written again, intact
     q, v = _states(np.random.default_rng(13), 40)
     out = np.empty((40, 4))
-    kernel(40, q.ctypes.data, v.ctypes.data, out.ctypes.data)
+    kernel(40, *(id(a) + native.DATA_OFFSET for a in (q, v, out)))
     np.testing.assert_array_equal(out.reshape(40, 2, 2), fast(q, v))
 
 
@@ -114,10 +114,12 @@ def test_native_entry_points_refuse_what_they_cannot_read(cache):
     out = np.empty((12, 4))
     fast.kernel(np.asfortranarray(q), v.tolist(), out)  # copied first
     np.testing.assert_array_equal(out.reshape(12, 2, 2), fast(q, v))
-    with pytest.raises(ValueError):
-        fast._one(q[0, :2].copy(), v[0].copy(), np.empty((2, 2)))
-    with pytest.raises(TypeError):
-        fast._one(q[0].astype(np.float32), v[0].copy(), np.empty((2, 2)))
+    np.testing.assert_array_equal(fast._single(q[7].copy(), v[7].copy()), fast(q, v)[7])
+    for args in [(q[0, :2].copy(), v[0].copy()), (q[0].astype(np.float32), v[0].copy()),
+                 (q[0].copy(), v[:2, 0].copy()), (q[:2, 0], v[0].copy()), (q[0].tolist(), v[0]),
+                 (q[0].copy(),), (q[0].copy(), v[0].copy(), v[0].copy())]:
+        with pytest.raises(TypeError):
+            fast._single(*args)
     # the public call still takes any of these
     np.testing.assert_array_equal(fast(q[7].tolist(), v[7]), fast(q, v)[7])
 

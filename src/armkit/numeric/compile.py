@@ -296,7 +296,9 @@ class _OneStateKernel(Protocol):
 
 
 def _machine_kernels(module, source: str, sizes: tuple[int, ...], shape: tuple[int, ...]):
-    """``(batch kernel, one-state kernel, one-state ready, compiler)`` of a module, or None.
+    """``(batch kernel, numba's one-state kernel, it is ready, compiler, native one-state)``.
+
+    None when there is no compiled kernel.
 
     A straight-line body is compiled by LLVM directly (:mod:`armkit.numeric.native`), any
     other by numba; None when neither is available (the NumPy backend then).
@@ -305,30 +307,36 @@ def _machine_kernels(module, source: str, sizes: tuple[int, ...], shape: tuple[i
         try:
             from armkit.numeric import native
 
-            kernel = native.native_kernel(cache_dir() / "kernels", _source_digest(source),
-                                          *module.NATIVE)
+            kernels = native.native_kernel(cache_dir() / "kernels", _source_digest(source),
+                                           *module.NATIVE)
         except (ImportError, OSError, RuntimeError):  # no llvmlite, or it cannot JIT here
             pass
         else:
-            return (*_native_wrappers(kernel, sizes, shape), True, "llvm")
+            batch, single = _native_wrappers(kernels, sizes, shape)
+            return batch, None, True, "llvm", single
     try:
         serial, one = module.numba_kernels()
     except (ImportError, RuntimeError):  # no numba, or no file to cache in
         return None
-    return serial, one, False, "numba"
+    return serial, one, False, "numba", None
 
 
-def _native_wrappers(kernel, sizes: tuple[int, ...], shape: tuple[int, ...]):
+def _native_wrappers(kernels, sizes: tuple[int, ...], shape: tuple[int, ...]):
     """Return the batch and one-state entry points around a native kernel.
 
     Both check what they pass on (the native code reads raw memory): the batch kernel
     reads float64 arrays of shape (batch, size) and writes a C-contiguous (batch, width);
-    the one-state kernel 1-D inputs of the input sizes and an output of the matrix's
-    shape. Anything else raises TypeError or ValueError (batch inputs of another layout
-    or type are copied first).
+    the one-state kernel ``one(a0, ...)`` 1-D inputs of the input sizes, returning the
+    result in the matrix's shape. Anything else raises TypeError or ValueError (batch
+    inputs of another layout or type are copied first).
     """
+    from armkit.numeric.native import DATA_OFFSET
+
+    released, held = kernels
     width = int(np.prod(shape, dtype=np.int64))
     count = len(sizes)
+    at = DATA_OFFSET if DATA_OFFSET is not None else 0  # (native_kernel refuses None)
+    vector = (_FLOAT.itemsize,)
 
     def batch(*arrays: np.ndarray) -> None:
         if len(arrays) != count + 1:
@@ -342,19 +350,25 @@ def _native_wrappers(kernel, sizes: tuple[int, ...], shape: tuple[int, ...]):
         for a, size in zip(inputs, sizes, strict=True):
             if a.shape != (n, size):
                 raise ValueError(f"expected an input of shape {(n, size)}, got {a.shape}")
-        kernel(n, *[a.ctypes.data for a in inputs], out.ctypes.data)
+        released(n, *[id(a) + at for a in inputs], id(out) + at)
 
-    def one(*arrays: np.ndarray) -> None:
-        if len(arrays) != count + 1:
-            raise TypeError(f"expected {count} input arrays and out")
-        for a, size in zip(arrays, (*sizes, None), strict=True):
-            if not (type(a) is np.ndarray and a.dtype == _FLOAT and a.flags.c_contiguous):
-                raise TypeError("expected C-contiguous float64 arrays")
-            if a.shape != ((size,) if size is not None else shape):
-                raise ValueError("wrong input length or output shape")
-        if not arrays[-1].flags.writeable:
-            raise ValueError("out is read-only")
-        kernel(1, *[a.ctypes.data for a in arrays])
+    # the one-state entry point, written out for this kernel's inputs (no loop, no
+    # unpacking: this is the low-latency path): exact float64 ndarrays, 1-D, of the input
+    # sizes, unit stride (else TypeError); it returns a fresh result of the matrix's shape
+    names = [f"a{k}" for k in range(count)]
+    checks = " and ".join(
+        f"type({a}) is ndarray and {a}.dtype is F and {a}.shape == ({size},) "
+        f"and {a}.strides == V" for a, size in zip(names, sizes, strict=True))
+    source = (f"def one({', '.join(names)}):\n"
+              f"    if not ({checks}):\n"
+              f"        raise TypeError('expected 1-D float64 inputs of the input sizes')\n"
+              f"    out = empty(S)\n"
+              f"    held(1, {', '.join(f'id({a}) + at' for a in names)}, id(out) + at)\n"
+              f"    return out\n")
+    scope = {"ndarray": np.ndarray, "F": _FLOAT, "V": vector, "S": shape, "held": held,
+             "empty": np.empty, "at": at}
+    exec(compile(source, "<one-state kernel>", "exec"), scope)  # noqa: S102 - our own text
+    one = scope["one"]
 
     return batch, one
 
@@ -394,17 +408,19 @@ class CompiledFunction(RichDisplay):
     _width: int = field(init=False, repr=False)
     compiler: str = field(init=False, default="")
     _one_ready: bool = field(init=False, repr=False, default=False)
+    _single: Callable | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self):
         kernels = _machine_kernels(self._module, self.source, self.sizes, self.shape) \
             if self.backend == "numba" else None
         if kernels is None:
             object.__setattr__(self, "backend", "numpy")
-            kernels = (self._module.vectorized, None, False, "")
+            kernels = (self._module.vectorized, None, False, "", None)
         object.__setattr__(self, "_entry", kernels[0])
         object.__setattr__(self, "_one", kernels[1])
         object.__setattr__(self, "_one_ready", kernels[2])
         object.__setattr__(self, "compiler", kernels[3])
+        object.__setattr__(self, "_single", kernels[4])
         object.__setattr__(self, "_width", int(np.prod(self.shape, dtype=np.int64)))
 
     def __call__(self, *arrays, out: np.ndarray | None = None) -> np.ndarray:
@@ -421,9 +437,16 @@ class CompiledFunction(RichDisplay):
         """
         # one state: the low-latency kernel; batches never reach it (numba takes ~90 us to
         # refuse a call it has no signature for)
-        if self._one is not None and out is None and arrays and type(
-                arrays[0]) is np.ndarray and arrays[0].ndim == 1:
-            if not self._one_ready:
+        if out is None and arrays and type(arrays[0]) is np.ndarray and arrays[0].ndim == 1:
+            single = self._single
+            if single is not None:  # a native kernel: its own checks, its own result
+                try:
+                    return single(*arrays)
+                except TypeError:  # other types or a wrong length: see below
+                    pass
+            elif self._one is None:
+                pass
+            elif not self._one_ready:
                 result = self._first_state(arrays)
                 if result is not None:
                     return result

@@ -4,10 +4,13 @@ A generated kernel whose body is plain float64 arithmetic
 (:func:`armkit.numeric.straight.supported`) is written here as one LLVM IR function, the
 whole batched loop included::
 
-    void k<digest>(i64 n, double *a0, ..., double *out)
+    void k<digest>(i64 n, double **a0, ..., double **out)
 
-``a{k}`` is a C-contiguous ``(n, size_k)`` array and ``out`` a C-contiguous ``(n, width)``
-one. The states run in blocks of 256: the sines and cosines of every joint angle the body
+``*a{k}`` is the data of a C-contiguous ``(n, size_k)`` array and ``*out`` that of a
+C-contiguous ``(n, width)`` one; the wrappers pass ``id(array) + DATA_OFFSET``, the
+address of the data pointer inside the NumPy array object (found at import by comparing
+with ``array.ctypes.data``), because reading ``array.ctypes.data`` costs microseconds a
+call. The states run in blocks of 256: the sines and cosines of every joint angle the body
 reads are computed a block at a time by one branch-free routine (the arithmetic of
 :func:`armkit.numeric.trigkernel.trig_columns`: Cody-Waite reduction by pi/2 and fdlibm's
 kernel polynomials, ``contract`` only; ``|x| > 1e5``, inf and nan fall back to libm), which
@@ -202,6 +205,10 @@ def module_ir(name: str, sizes: Sequence[int], trig: Sequence[tuple[int, int]],
               statements: Sequence[tuple[str, str]], outputs: Sequence[str]) -> str:
     """Return the LLVM IR of the batched kernel ``name(n, a0, ..., out)``.
 
+    Each array argument is the address of a pointer to the array's data (for a NumPy
+    array, ``id(array) + DATA_OFFSET``: the ``data`` field of the array object), so a
+    call needs no ctypes view of the arrays.
+
     ``statements`` and ``outputs`` are the scalar code (Python arithmetic source) reading
     ``_a{k}_{i}`` (input ``k``, column ``i``) and ``_s{k}_{i}``/``_c{k}_{i}`` (sine and
     cosine of that input, for the ``(k, i)`` in ``trig``).
@@ -211,6 +218,9 @@ def module_ir(name: str, sizes: Sequence[int], trig: Sequence[tuple[int, int]],
     width = len(outputs)
     f = _Lines()
     f.add("entry:")
+    for k in range(len(sizes)):  # each argument holds the address of the array's data
+        f.add(f"  %a{k} = load ptr, ptr %a{k}.at")
+    f.add("  %out = load ptr, ptr %out.at")
     if trig:
         f.add(f"  %t = alloca [{2 * len(trig) * BLOCK} x double], align 64")
     f.add("  %none = icmp sle i64 %n, 0")
@@ -260,8 +270,8 @@ def module_ir(name: str, sizes: Sequence[int], trig: Sequence[tuple[int, int]],
     f.add("  br i1 %bmore, label %block, label %exit")
     f.add("exit:")
     f.add("  ret void")
-    arguments = ", ".join([f"ptr nocapture readonly %a{k}" for k in range(len(sizes))]
-                          + ["ptr nocapture %out"])
+    arguments = ", ".join([f"ptr nocapture readonly %a{k}.at" for k in range(len(sizes))]
+                          + ["ptr nocapture readonly %out.at"])
     return ("declare double @llvm.floor.f64(double)\n"
             "declare double @llvm.fabs.f64(double)\n"
             "declare double @sin(double) nounwind\n"
@@ -344,8 +354,12 @@ def machine_path(folder: Path, digest: str) -> Path:
 
 def native_kernel(folder: Path, digest: str, sizes: Sequence[int],
                   trig: Sequence[tuple[int, int]], statements: Sequence[tuple[str, str]],
-                  outputs: Sequence[str]) -> Callable[..., None]:
-    """Return ``kernel(n, a0_address, ..., out_address)`` (a ctypes function).
+                  outputs: Sequence[str]) -> tuple[Callable[..., None], Callable[..., None]]:
+    """Return ``kernel(n, a0_at, ..., out_at)`` twice: releasing the GIL and holding it.
+
+    ctypes functions; ``x_at`` is ``id(x) + DATA_OFFSET`` (see the module docstring). The
+    first releases the GIL (batches on threads), the second holds it (one state: a little
+    less overhead).
 
     Loaded from ``folder`` when its machine code is there and intact, else compiled and
     stored (see the module docstring).
@@ -353,6 +367,8 @@ def native_kernel(folder: Path, digest: str, sizes: Sequence[int],
     loaded = _LOADED.get(digest)
     if loaded is not None:
         return loaded
+    if DATA_OFFSET is None:  # pragma: no cover - see _data_offset
+        raise RuntimeError("the data pointer of a NumPy array is not where expected")
     state = _llvm()
     llvm = state["llvm"]
     name = f"k{digest}"
@@ -369,15 +385,32 @@ def native_kernel(folder: Path, digest: str, sizes: Sequence[int],
     address = engine.get_function_address(name)
     if not address:
         raise RuntimeError(f"the compiled kernel {name} has no entry point")
-    prototype = ctypes.CFUNCTYPE(None, ctypes.c_int64,
-                                 *([ctypes.c_void_p] * (len(sizes) + 1)))
-    kernel = prototype(address)
-    kernel.engine = engine  # type: ignore[attr-defined]
-    _LOADED[digest] = kernel
-    return kernel
+    arguments = (ctypes.c_int64, *([ctypes.c_void_p] * (len(sizes) + 1)))
+    kernels = (ctypes.CFUNCTYPE(None, *arguments)(address),
+               ctypes.PYFUNCTYPE(None, *arguments)(address))
+    for kernel in kernels:
+        kernel.engine = engine  # type: ignore[attr-defined]
+    _LOADED[digest] = kernels
+    return kernels
 
 
-_LOADED: dict[str, Callable[..., None]] = {}
+_LOADED: dict[str, tuple[Callable[..., None], Callable[..., None]]] = {}
 
 
-__all__ = ["BLOCK", "machine_path", "module_ir", "native_kernel"]
+def _data_offset() -> int | None:
+    """Offset of the data pointer in a NumPy array object (None: not where expected)."""
+    import numpy
+
+    probes = [numpy.empty(n) for n in (1, 7, 1000)]
+    for offset in (16, 8, 24, 32):
+        if all(ctypes.c_void_p.from_address(id(a) + offset).value == a.ctypes.data
+               for a in probes):
+            return offset
+    return None  # pragma: no cover - every CPython and NumPy release so far
+
+
+DATA_OFFSET = _data_offset()
+"""``id(array) + DATA_OFFSET`` is the address of ``array``'s data pointer."""
+
+
+__all__ = ["BLOCK", "DATA_OFFSET", "machine_path", "module_ir", "native_kernel"]
