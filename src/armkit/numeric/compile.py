@@ -96,13 +96,12 @@ def _angle_vector(arg: sp.Expr, angles: Sequence[sp.Symbol]) -> tuple[int, ...] 
     return tuple(coefficients[a] for a in angles)
 
 
-def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
-    """Replace ``cos``/``sin`` of integer angle combinations by recurrence symbols.
+def _trig_prelude(atoms, angles: Sequence[sp.Symbol]):
+    """Name ``cos``/``sin`` of integer angle combinations by recurrence symbols.
 
-    The symbols are computed with angle-addition recurrences; returns
-    ``(prelude, replaced entries)``.
+    ``atoms``: the ``cos``/``sin`` calls of the entries (in the ``angles``). The symbols are
+    computed with angle-addition recurrences; returns ``(prelude, {atom: symbol})``.
     """
-    atoms = set().union(*(e.atoms(sp.cos, sp.sin) for e in entries)) if entries else set()
     prelude: list[tuple[sp.Symbol, sp.Expr]] = []
     pairs: dict[tuple, tuple[sp.Expr, sp.Expr]] = {}
     names = iter(sp.numbered_symbols("_w"))
@@ -137,7 +136,7 @@ def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
             continue
         c, s = pair(k)
         replacements[atom] = c if isinstance(atom, sp.cos) else s
-    return prelude, [e.xreplace(replacements) for e in entries]
+    return prelude, replacements
 
 
 @dataclass(frozen=True)
@@ -147,8 +146,24 @@ class _Code:
 
 
 def _generate(entries, printer) -> _Code:
-    return _Code(tuple((printer.doprint(s), printer.doprint(e)) for s, e in entries[0]),
-                 tuple(printer.doprint(e) for e in entries[1]))
+    return _Code(tuple((_print(printer, s), _print(printer, e)) for s, e in entries[0]),
+                 tuple(_print(printer, e) for e in entries[1]))
+
+
+def _print(printer, expr) -> str:
+    """Return ``printer.doprint(expr)``, without its rewriting pass where that changes nothing.
+
+    ``doprint`` first rewrites ``re(...)`` of unevaluated expressions (a ``replace`` over the
+    whole expression, most of the printing time of a large kernel) and notes what it cannot
+    translate as comments; an expression without ``re`` whose printing noted nothing prints
+    the same through ``_print`` alone.
+    """
+    if isinstance(expr, sp.Basic) and not expr.has(sp.re):
+        printer._not_supported, printer._number_symbols = set(), set()
+        text = printer._print(expr)
+        if not (printer._not_supported or printer._number_symbols or "\n" in text):
+            return text
+    return printer.doprint(expr)
 
 
 _TRIG_BLOCK = 256
@@ -535,6 +550,7 @@ class CompiledFunction(RichDisplay):
 
 
 def _prepare(matrix, inputs, params, what):
+    """Return the shape, the entries (inputs renamed, trigonometry named) and the prelude."""
     m = sp.Matrix(matrix) if isinstance(matrix, sp.MatrixBase) else sp.Matrix([[matrix]])
     m = substitute(m, params)
     flat = [s for group in inputs for s in group]
@@ -545,7 +561,16 @@ def _prepare(matrix, inputs, params, what):
                                 "(give them in [params])")
     rename = {s: sp.Symbol(f"_a{k}_{i}", real=True) for k, group in enumerate(inputs)
               for i, s in enumerate(group)}
-    return m.shape, [sp.S(e).xreplace(rename) for e in m], [rename[s] for s in flat]
+    # renaming and the trigonometric recurrences in one rebuild of the entries (each
+    # rebuild of a large matrix costs SymPy's evaluation of every product and sum again)
+    entries = [sp.S(e) for e in m]
+    atoms = {a: a.xreplace(rename) for a in set().union(
+        *(e.atoms(sp.cos, sp.sin) for e in entries))}
+    symbols = [rename[s] for s in flat]
+    prelude, named = _trig_prelude(set(atoms.values()), symbols)
+    mapping = dict(rename)
+    mapping.update((a, named[r]) for a, r in atoms.items() if r in named)
+    return m.shape, [e.xreplace(mapping) for e in entries], prelude
 
 
 def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp.Symbol]],
@@ -668,12 +693,15 @@ _STORED: dict[str, CompiledFunction] = {}
 
 def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunction:
     """Generate, load and wrap the kernel of ``matrix`` (the work of :func:`compile_matrix`)."""
-    shape, entries, symbols = _prepare(matrix, inputs, params, what)
-    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries))
+    shape, entries, prelude = _prepare(matrix, inputs, params, what)
+    symbols = [sp.Symbol(f"_a{k}_{i}", real=True) for k, group in enumerate(inputs)
+               for i in range(len(group))]
+    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries),
+           tuple(prelude))
     found = _COMPILED_MATRICES.get(key)
     if found is not None:  # the same matrix (after substitution) compiled before
         return found
-    statements, outputs = _reduce(entries, symbols)
+    statements, outputs = _reduce(prelude, entries)
     operations = sum(sp.count_ops(e) for _, e in statements) + sum(map(sp.count_ops, outputs))
     sizes = tuple(len(g) for g in inputs)
     used, trig_names = _trig_inputs(statements, outputs, symbols, sizes)
@@ -698,13 +726,12 @@ def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunctio
     return compiled
 
 
-def _reduce(entries, symbols):
+def _reduce(prelude, replaced):
     """Return the ordered assignments and the output expressions after CSE.
 
     The trig recurrences of :func:`_trig_prelude` join the common subexpressions, and
     :func:`_order` sorts them all so that each is assigned before it is read.
     """
-    prelude, replaced = _trig_prelude(entries, symbols)
     replacements, reduced = sp.cse([e for _, e in prelude] + replaced,
                                    symbols=sp.numbered_symbols("_t"))
     head = [(s, e) for s, e in replacements]

@@ -175,8 +175,8 @@ def _dynamics_sources(eom: EquationsOfMotion) -> dict[str, Callable[[], tuple]]:
         # the collected ones (Puma 560: 1,585 instead of 2,188 operations for u); formed
         # once for both
         if not formed:
-            v = sp.Matrix(dq)
-            formed.append(sp.Matrix([(v.T * sp.Matrix(C) * v)[0, 0] for C in eom.christoffel]))
+            formed.append(sp.Matrix([_quadratic_form(sp.Matrix(C), dq)
+                                     for C in eom.christoffel]))
         return formed[0]
 
     def torque() -> sp.Matrix:
@@ -192,6 +192,17 @@ def _dynamics_sources(eom: EquationsOfMotion) -> dict[str, Callable[[], tuple]]:
     if eom.friction is not None:  # the drive train's joint friction F_v dq + F_s sgn(dq)
         sources["friction"] = lambda: (eom.friction, [dq])
     return sources
+
+
+def _quadratic_form(C: sp.Matrix, v: Sequence[sp.Symbol]) -> sp.Expr:
+    """Return ``v^T C v`` as ``sp.Matrix`` forms it, ``sum_j (sum_i v_i C_ij) v_j``.
+
+    Built with one ``Add`` per sum (the same expression as ``(v.T * C * v)[0, 0]``, which
+    goes through SymPy's domain matrices: 0.6 s for the UR5's c against 0.02 s here).
+    """
+    n = len(v)
+    row = [sp.Add(*[v[i] * C[i, j] for i in range(n)]) for j in range(n)]
+    return sp.Add(*[row[j] * v[j] for j in range(n)])
 
 
 class _LazyFunctions(Mapping[str, CompiledFunction]):
