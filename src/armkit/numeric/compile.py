@@ -554,7 +554,11 @@ def _prepare(matrix, inputs, params, what):
     m = sp.Matrix(matrix) if isinstance(matrix, sp.MatrixBase) else sp.Matrix([[matrix]])
     m = substitute(m, params)
     flat = [s for group in inputs for s in group]
-    leftover = m.free_symbols - set(flat)
+    entries = [sp.S(e) for e in m]
+    free, trig = _symbols_and_trig(entries)
+    if free is None:  # something other than arithmetic and functions: SymPy's own walk
+        free = m.free_symbols
+    leftover = free - set(flat)
     if leftover:
         names = ", ".join(sorted(map(str, leftover)))
         raise MissingValueError(f"{what} needs numeric values for {names} "
@@ -563,14 +567,59 @@ def _prepare(matrix, inputs, params, what):
               for i, s in enumerate(group)}
     # renaming and the trigonometric recurrences in one rebuild of the entries (each
     # rebuild of a large matrix costs SymPy's evaluation of every product and sum again)
-    entries = [sp.S(e) for e in m]
-    atoms = {a: a.xreplace(rename) for a in set().union(
-        *(e.atoms(sp.cos, sp.sin) for e in entries))}
+    atoms = {a: a.xreplace(rename) for a in trig}
     symbols = [rename[s] for s in flat]
     prelude, named = _trig_prelude(set(atoms.values()), symbols)
     mapping = dict(rename)
     mapping.update((a, named[r]) for a, r in atoms.items() if r in named)
-    return m.shape, [e.xreplace(mapping) for e in entries], prelude
+    done: dict = {}
+    return m.shape, [_xreplace(e, mapping, done) for e in entries], prelude
+
+
+_PLAIN = (sp.Add, sp.Mul, sp.Pow, sp.Atom, sp.Function)
+"""Nodes whose free symbols are those of their arguments (no bound variables)."""
+
+
+def _symbols_and_trig(entries):
+    """Return the free symbols (None: not only plain nodes) and the cos/sin calls.
+
+    One walk over the entries' graph, each shared subexpression visited once (SymPy's
+    ``free_symbols`` and ``atoms`` walk the tree, a shared subexpression once per use).
+    """
+    seen: set = set()
+    symbols: set = set()
+    trig: set = set()
+    plain = True
+    stack = list(entries)
+    while stack:
+        node = stack.pop()
+        if node in seen:
+            continue
+        seen.add(node)
+        if node.is_Symbol:
+            symbols.add(node)
+            continue
+        if isinstance(node, (sp.cos, sp.sin)):
+            trig.add(node)
+        elif not isinstance(node, _PLAIN):
+            plain = False
+        stack.extend(a for a in node.args if isinstance(a, sp.Basic))
+    return (symbols if plain else None), trig
+
+
+def _xreplace(node, rule, done: dict):
+    """Return ``node.xreplace(rule)``, each shared subexpression rebuilt once (``done``)."""
+    if node in rule:
+        return rule[node]
+    found = done.get(node)
+    if found is not None:
+        return found
+    args = node.args
+    new = [_xreplace(a, rule, done) if isinstance(a, sp.Basic) else a for a in args]
+    result = node.func(*new) if any(n is not a for n, a in zip(new, args, strict=True)) \
+        else node
+    done[node] = result
+    return result
 
 
 def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp.Symbol]],
