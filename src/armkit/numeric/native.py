@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from armkit.numeric.cache import write_atomic
+from armkit.numeric.straight import parse
 
 BLOCK = 256
 """States per block whose joint-angle sines and cosines are computed in one vectorized pass."""
@@ -213,8 +214,12 @@ def module_ir(name: str, sizes: Sequence[int], trig: Sequence[tuple[int, int]],
     ``_a{k}_{i}`` (input ``k``, column ``i``) and ``_s{k}_{i}``/``_c{k}_{i}`` (sine and
     cosine of that input, for the ``(k, i)`` in ``trig``).
     """
-    parsed = [(target, ast.parse(value, mode="eval").body) for target, value in statements]
-    results = [ast.parse(value, mode="eval").body for value in outputs]
+    trees = parse(tuple(v for _, v in statements) + tuple(outputs))
+    if trees is None:
+        raise ValueError("the kernel body is not Python arithmetic")
+    parsed = list(zip([target for target, _ in statements], trees[:len(statements)],
+                      strict=True))
+    results = list(trees[len(statements):])
     width = len(outputs)
     f = _Lines()
     f.add("entry:")

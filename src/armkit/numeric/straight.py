@@ -16,6 +16,7 @@ statements and the output values), parsed with :mod:`ast`; supported are ``+``, 
 from __future__ import annotations
 
 import ast
+import functools
 from typing import Sequence
 
 _BINARY = {ast.Add: "fadd", ast.Sub: "fsub", ast.Mult: "fmul", ast.Div: "fdiv"}
@@ -47,12 +48,30 @@ def supported(statements: Sequence[tuple[str, str]], outputs: Sequence[str]) -> 
     >>> supported([], ["math.sqrt(_a0_0)"])
     False
     """
+    trees = parse(tuple(v for _, v in statements) + tuple(outputs))
+    return trees is not None and all(_supported(t) for t in trees)
+
+
+@functools.lru_cache(maxsize=16)
+def parse(values: tuple[str, ...]) -> tuple[ast.expr, ...] | None:
+    """Return the expression trees of ``values`` (None: one is not a Python expression).
+
+    One parse of all of them as lines of a module (a thousand separate parses cost ten
+    times more); kept for the last few kernels, whose values are parsed again to emit them.
+    """
+    if not any("\n" in v or "\r" in v for v in values):
+        try:
+            module = ast.parse("\n".join(f"({v})" for v in values))
+        except SyntaxError:
+            pass
+        else:
+            if len(module.body) == len(values) and all(
+                    isinstance(line, ast.Expr) for line in module.body):
+                return tuple(line.value for line in module.body)  # type: ignore[attr-defined]
     try:
-        trees = [ast.parse(v, mode="eval").body for _, v in statements]
-        trees += [ast.parse(v, mode="eval").body for v in outputs]
+        return tuple(ast.parse(v, mode="eval").body for v in values)
     except SyntaxError:
-        return False
-    return all(_supported(t) for t in trees)
+        return None
 
 
-__all__ = ["supported"]
+__all__ = ["parse", "supported"]
