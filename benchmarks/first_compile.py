@@ -72,6 +72,8 @@ def main() -> None:
     print(f"batch kernels only: {batch_wall:.2f} s wall, {batch_cpu:.2f} s CPU")
     load = open("/proc/loadavg").read().split()[0]
     print(f"total: {wall:.2f} s wall, {cpu:.2f} s CPU; load {load}")
+    print(f"numba imported: {'numba' in sys.modules}; compilers: "
+          f"{[getattr(fast.functions[n], 'compiler', '?') for n in args]}")
     print(f"backends: {[fast.functions[n].backend for n in args]}; "
           f"ARMKIT_CACHE_DIR={os.environ.get('ARMKIT_CACHE_DIR')}")
 
