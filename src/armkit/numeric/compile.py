@@ -452,16 +452,16 @@ class CompiledFunction(RichDisplay):
         """
         # one state: the low-latency kernel; batches never reach it (numba takes ~90 us to
         # refuse a call it has no signature for)
-        if out is None and arrays and type(arrays[0]) is np.ndarray and arrays[0].ndim == 1:
-            single = self._single
-            if single is not None:  # a native kernel: its own checks, its own result
+        single = self._single
+        if single is not None:  # a native kernel: its own checks, its own result
+            if out is None:
                 try:
                     return single(*arrays)
-                except TypeError:  # other types or a wrong length: see below
+                except TypeError:  # not one state of exact float64 arrays: see below
                     pass
-            elif self._one is None:
-                pass
-            elif not self._one_ready:
+        elif self._one is not None and out is None and arrays and type(
+                arrays[0]) is np.ndarray and arrays[0].ndim == 1:
+            if not self._one_ready:
                 result = self._first_state(arrays)
                 if result is not None:
                     return result
