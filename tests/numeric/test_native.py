@@ -117,7 +117,9 @@ def test_native_entry_points_refuse_what_they_cannot_read(cache):
     np.testing.assert_array_equal(fast._single(q[7].copy(), v[7].copy()), fast(q, v)[7])
     for args in [(q[0, :2].copy(), v[0].copy()), (q[0].astype(np.float32), v[0].copy()),
                  (q[0].copy(), v[:2, 0].copy()), (q[:2, 0], v[0].copy()), (q[0].tolist(), v[0]),
-                 (q[0].copy(),), (q[0].copy(), v[0].copy(), v[0].copy())]:
+                 (q[0].copy(),), (q[0].copy(), v[0].copy(), v[0].copy()),
+                 (q[:1].copy(), v[0].copy()), (object(), v[0].copy()),
+                 (q[0].astype(">f8"), v[0].copy()), (q[0].view(np.matrix), v[0].copy())]:
         with pytest.raises(TypeError):
             fast._single(*args)
     # the public call still takes any of these

@@ -381,7 +381,7 @@ def _pinocchio_rows(fast, ours: _OurTimes, theirs: _PinocchioTimes, batch: int,
                     setup_s: float) -> list[dict]:
     """Return the benchmark rows of ours beside Pinocchio (batched, then per call)."""
     M_fn = fast.functions["M"]
-    backend = f"{M_fn.backend}, {M_fn.operations} ops after CSE"
+    backend = f"{M_fn.compiler or M_fn.backend}, {M_fn.operations} ops after CSE"
     rate = f"{batch / ours.M / 1e6:.2f} M states/s vs {batch / theirs.crba / 1e6:.2f} M/s"
     return [
         row(f"batched M(q), Puma 560, {batch} states", "Python loop over pin.crba",

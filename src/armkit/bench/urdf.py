@@ -129,7 +129,7 @@ def ur5(quick: bool) -> list[dict]:
     ours = _ours(M_fn, u_fn, Q, V, A, calls)
     theirs = _anchors(_pinocchio_model(path, chain.locked), Q, V, A, calls) if _has_pin() \
         else None
-    route = f"closed form, numba, {M_fn.operations} ops after CSE"
+    route = f"closed form, {M_fn.compiler or M_fn.backend}, {M_fn.operations} ops after CSE"
     return _rows("UR5 (URDF)", route, ours, theirs, batch, setup)
 
 

@@ -351,7 +351,6 @@ def _native_wrappers(kernels, sizes: tuple[int, ...], shape: tuple[int, ...]):
     width = int(np.prod(shape, dtype=np.int64))
     count = len(sizes)
     at = DATA_OFFSET if DATA_OFFSET is not None else 0  # (native_kernel refuses None)
-    vector = (_FLOAT.itemsize,)
 
     def batch(*arrays: np.ndarray) -> None:
         if len(arrays) != count + 1:
@@ -368,20 +367,17 @@ def _native_wrappers(kernels, sizes: tuple[int, ...], shape: tuple[int, ...]):
         released(n, *[id(a) + at for a in inputs], id(out) + at)
 
     # the one-state entry point, written out for this kernel's inputs (no loop, no
-    # unpacking: this is the low-latency path): exact float64 ndarrays, 1-D, of the input
-    # sizes, unit stride (else TypeError); it returns a fresh result of the matrix's shape
-    names = [f"a{k}" for k in range(count)]
-    checks = " and ".join(
-        f"type({a}) is ndarray and {a}.dtype is F and {a}.shape == ({size},) "
-        f"and {a}.strides == V" for a, size in zip(names, sizes, strict=True))
-    source = (f"def one({', '.join(names)}):\n"
-              f"    if not ({checks}):\n"
-              f"        raise TypeError('expected 1-D float64 inputs of the input sizes')\n"
+    # unpacking: this is the low-latency path); the native code checks that each input is
+    # an exact 1-D float64 ndarray of its size with unit stride (else TypeError) and fills
+    # a fresh result of the matrix's shape
+    names = ", ".join(f"a{k}" for k in range(count))
+    source = (f"def one({names}):\n"
               f"    out = empty(S)\n"
-              f"    held(1, {', '.join(f'id({a}) + at' for a in names)}, id(out) + at)\n"
-              f"    return out\n")
-    scope = {"ndarray": np.ndarray, "F": _FLOAT, "V": vector, "S": shape, "held": held,
-             "empty": np.empty, "at": at}
+              f"    if held({''.join(f'id(a{k}), ' for k in range(count))}id(out), T, D):\n"
+              f"        return out\n"
+              f"    raise TypeError('expected 1-D float64 arrays of the input sizes')\n")
+    scope = {"S": shape, "held": held, "empty": np.empty, "T": id(np.ndarray),
+             "D": id(_FLOAT)}
     exec(compile(source, "<one-state kernel>", "exec"), scope)  # noqa: S102 - our own text
     one = scope["one"]
 

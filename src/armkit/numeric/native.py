@@ -282,11 +282,63 @@ def module_ir(name: str, sizes: Sequence[int], trig: Sequence[tuple[int, int]],
             "declare double @sin(double) nounwind\n"
             "declare double @cos(double) nounwind\n\n"
             + (_trig_function() if trig else "")
-            + f"\ndefine void @{name}(i64 %n, {arguments}) nounwind {{\n"
+            + f"\ndefine void @{name}(i64 %n, {arguments}) nounwind noinline {{\n"
             + "\n".join(f.lines) + "\n}\n\n"
+            + _one_state_function(name, sizes)
             # the loop over states runs the body once per state, as numba's kernels did:
             # LLVM's loop vectorizer would spend most of the compile time on it
-            '!0 = distinct !{!0, !1}\n!1 = !{!"llvm.loop.vectorize.enable", i1 false}\n')
+            + '!0 = distinct !{!0, !1}\n!1 = !{!"llvm.loop.vectorize.enable", i1 false}\n')
+
+
+def _one_state_function(name: str, sizes: Sequence[int]) -> str:
+    """``{name}_one(a0, ..., out, ndarray, float64) -> i32``: one state, inputs checked.
+
+    The arguments are NumPy array objects (``id(array)``) and the addresses of the types
+    ``numpy.ndarray`` and ``numpy.dtype(float64)``; each input must be exactly an ndarray,
+    1-D, of its input size, unit stride and float64 (read from the array object's fields,
+    at the offsets :func:`_layout` checked), else the result is 0 and nothing is written;
+    ``out`` (made by the caller with ``numpy.empty``) gets the result, and 1 is returned.
+    """
+    f = _Lines()
+    f.add("entry:")
+    f.add("  br label %check0")
+    o = _OFFSETS
+    for k, size in enumerate(sizes):
+        f.add(f"check{k}:")
+        kind = f.new(f"getelementptr i8, ptr %a{k}, i64 {o['type']}")
+        kind = f.new(f"load ptr, ptr {kind}")
+        exact = f.new(f"icmp eq ptr {kind}, %ndarray")
+        f.add(f"  br i1 {exact}, label %fields{k}, label %refuse")
+        f.add(f"fields{k}:")
+        nd = f.new(f"getelementptr i8, ptr %a{k}, i64 {o['nd']}")
+        nd = f.new(f"load i32, ptr {nd}")
+        one_d = f.new(f"icmp eq i32 {nd}, 1")
+        dims = f.new(f"getelementptr i8, ptr %a{k}, i64 {o['dimensions']}")
+        dims = f.new(f"load ptr, ptr {dims}")
+        length = f.new(f"load i64, ptr {dims}")
+        sized = f.new(f"icmp eq i64 {length}, {size}")
+        strides = f.new(f"getelementptr i8, ptr %a{k}, i64 {o['strides']}")
+        strides = f.new(f"load ptr, ptr {strides}")
+        stride = f.new(f"load i64, ptr {strides}")
+        unit = f.new(f"icmp eq i64 {stride}, 8")
+        descr = f.new(f"getelementptr i8, ptr %a{k}, i64 {o['descr']}")
+        descr = f.new(f"load ptr, ptr {descr}")
+        double = f.new(f"icmp eq ptr {descr}, %float64")
+        both = f.new(f"and i1 {one_d}, {sized}")
+        both = f.new(f"and i1 {both}, {unit}")
+        both = f.new(f"and i1 {both}, {double}")
+        f.add(f"  br i1 {both}, label %check{k + 1}, label %refuse")
+    f.add(f"check{len(sizes)}:")
+    slots = [f.new(f"getelementptr i8, ptr %a{k}, i64 {o['data']}") for k in range(len(sizes))]
+    slots.append(f.new(f"getelementptr i8, ptr %out, i64 {o['data']}"))
+    f.add(f"  call void @{name}(i64 1, {', '.join(f'ptr {x}' for x in slots)})")
+    f.add("  ret i32 1")
+    f.add("refuse:")
+    f.add("  ret i32 0")
+    arguments = ", ".join([f"ptr readonly %a{k}" for k in range(len(sizes))]
+                          + ["ptr readonly %out", "ptr %ndarray", "ptr %float64"])
+    return (f"define i32 @{name}_one({arguments}) nounwind {{\n" + "\n".join(f.lines)
+            + "\n}\n\n")
 
 
 # ------------------------------------------------------------------------------------------
@@ -360,11 +412,11 @@ def machine_path(folder: Path, digest: str) -> Path:
 def native_kernel(folder: Path, digest: str, sizes: Sequence[int],
                   trig: Sequence[tuple[int, int]], statements: Sequence[tuple[str, str]],
                   outputs: Sequence[str]) -> tuple[Callable[..., None], Callable[..., None]]:
-    """Return ``kernel(n, a0_at, ..., out_at)`` twice: releasing the GIL and holding it.
+    """Return ``(kernel(n, a0_at, ..., out_at), one(a0, ..., out, ndarray, float64))``.
 
-    ctypes functions; ``x_at`` is ``id(x) + DATA_OFFSET`` (see the module docstring). The
-    first releases the GIL (batches on threads), the second holds it (one state: a little
-    less overhead).
+    ctypes functions: the batch kernel, ``x_at`` being ``id(x) + DATA_OFFSET`` (see the
+    module docstring), releases the GIL (batches on threads); the one-state entry point
+    (:func:`_one_state_function`, arguments ``id(...)``) holds it (less overhead).
 
     Loaded from ``folder`` when its machine code is there and intact, else compiled and
     stored (see the module docstring).
@@ -388,11 +440,13 @@ def native_kernel(folder: Path, digest: str, sizes: Sequence[int],
     engine.add_object_file(llvm.ObjectFileRef.from_data(code))
     engine.finalize_object()
     address = engine.get_function_address(name)
-    if not address:
+    single = engine.get_function_address(f"{name}_one")
+    if not (address and single):
         raise RuntimeError(f"the compiled kernel {name} has no entry point")
     arguments = (ctypes.c_int64, *([ctypes.c_void_p] * (len(sizes) + 1)))
     kernels = (ctypes.CFUNCTYPE(None, *arguments)(address),
-               ctypes.PYFUNCTYPE(None, *arguments)(address))
+               ctypes.PYFUNCTYPE(ctypes.c_int, *([ctypes.c_void_p] * (len(sizes) + 3)))(
+                   single))
     for kernel in kernels:
         kernel.engine = engine  # type: ignore[attr-defined]
     _LOADED[digest] = kernels
@@ -402,20 +456,31 @@ def native_kernel(folder: Path, digest: str, sizes: Sequence[int],
 _LOADED: dict[str, tuple[Callable[..., None], Callable[..., None]]] = {}
 
 
-def _data_offset() -> int | None:
-    """Offset of the data pointer in a NumPy array object (None: not where expected)."""
+_OFFSETS = {"type": 8, "data": 16, "nd": 24, "dimensions": 32, "strides": 40, "descr": 56}
+"""Where CPython's object header and NumPy's ``PyArrayObject_fields`` keep an array's type,
+data, number of dimensions, dimensions, strides and dtype (NumPy's C API, 64-bit)."""
+
+
+def _layout() -> bool:
+    """Whether the fields are at :data:`_OFFSETS` in this process (checked on probes)."""
     import numpy
 
-    probes = [numpy.empty(n) for n in (1, 7, 1000)]
-    for offset in (16, 8, 24, 32):
-        if all(ctypes.c_void_p.from_address(id(a) + offset).value == a.ctypes.data
-               for a in probes):
-            return offset
-    return None  # pragma: no cover - every CPython and NumPy release so far
+    def word(a, field: str, kind=ctypes.c_void_p):
+        return kind.from_address(id(a) + _OFFSETS[field]).value
+
+    probes = [numpy.empty(n) for n in (1, 7, 1000)] + [numpy.empty((3, 5), numpy.float32).T]
+    return ctypes.sizeof(ctypes.c_void_p) == 8 and all(
+        word(a, "type") == id(type(a)) and word(a, "data") == a.ctypes.data
+        and word(a, "nd", ctypes.c_int32) == a.ndim and word(a, "descr") == id(a.dtype)
+        and [ctypes.c_int64.from_address(word(a, "dimensions") + 8 * i).value
+             for i in range(a.ndim)] == list(a.shape)
+        and [ctypes.c_int64.from_address(word(a, "strides") + 8 * i).value
+             for i in range(a.ndim)] == list(a.strides) for a in probes)
 
 
-DATA_OFFSET = _data_offset()
-"""``id(array) + DATA_OFFSET`` is the address of ``array``'s data pointer."""
+DATA_OFFSET = _OFFSETS["data"] if _layout() else None
+"""``id(array) + DATA_OFFSET`` is the address of ``array``'s data pointer (None: the
+array object's fields are not where :data:`_OFFSETS` says, and native kernels are off)."""
 
 
 __all__ = ["BLOCK", "DATA_OFFSET", "machine_path", "module_ir", "native_kernel"]
