@@ -16,8 +16,10 @@ reads are computed a block at a time by one branch-free routine (the arithmetic 
 kernel polynomials, ``contract`` only; ``|x| > 1e5``, inf and nan fall back to libm), which
 LLVM vectorizes; then the body runs once per state, every floating-point instruction with
 the flags numba's ``fastmath={'contract', 'reassoc', 'nsz', 'arcp'}`` gives (no
-``nnan``/``ninf``, so nan and inf propagate). The same function with ``n = 1`` is the
-one-state kernel.
+``nnan``/``ninf``, so nan and inf propagate). The one-state entry ``k<digest>_one``
+takes the array objects themselves, checks in machine code that each input is an exact
+1-D float64 ndarray of its size with unit stride, and runs the same function with
+``n = 1``.
 
 The module is optimized at ``-O3`` with loop vectorization for the host CPU (as numba
 does) and its machine code kept on disk beside the generated source
