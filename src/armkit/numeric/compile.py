@@ -313,8 +313,6 @@ class _OneStateKernel(Protocol):
 def _machine_kernels(module, source: str, sizes: tuple[int, ...], shape: tuple[int, ...]):
     """``(batch kernel, numba's one-state kernel, it is ready, compiler, native one-state)``.
 
-    None when there is no compiled kernel.
-
     A straight-line body is compiled by LLVM directly (:mod:`armkit.numeric.native`), any
     other by numba; None when neither is available (the NumPy backend then).
     """

@@ -435,7 +435,10 @@ def native_kernel(folder: Path, digest: str, sizes: Sequence[int],
     code = _read_object(path)
     if code is None:
         code = _object_code(module_ir(name, sizes, trig, statements, outputs))
-        write_atomic(path, _MAGIC + hashlib.sha256(code).digest() + code)
+        try:
+            write_atomic(path, _MAGIC + hashlib.sha256(code).digest() + code)
+        except OSError:  # a cache folder we cannot write: compiled again next time
+            pass
     # one engine per kernel (it owns the code; the kernel keeps it alive), so loading a
     # kernel again never defines its symbol twice in one engine
     engine = llvm.create_mcjit_compiler(llvm.parse_assembly(""), state["machine"]())
