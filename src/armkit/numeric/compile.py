@@ -96,13 +96,12 @@ def _angle_vector(arg: sp.Expr, angles: Sequence[sp.Symbol]) -> tuple[int, ...] 
     return tuple(coefficients[a] for a in angles)
 
 
-def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
-    """Replace ``cos``/``sin`` of integer angle combinations by recurrence symbols.
+def _trig_prelude(atoms, angles: Sequence[sp.Symbol]):
+    """Name ``cos``/``sin`` of integer angle combinations by recurrence symbols.
 
-    The symbols are computed with angle-addition recurrences; returns
-    ``(prelude, replaced entries)``.
+    ``atoms``: the ``cos``/``sin`` calls of the entries (in the ``angles``). The symbols are
+    computed with angle-addition recurrences; returns ``(prelude, {atom: symbol})``.
     """
-    atoms = set().union(*(e.atoms(sp.cos, sp.sin) for e in entries)) if entries else set()
     prelude: list[tuple[sp.Symbol, sp.Expr]] = []
     pairs: dict[tuple, tuple[sp.Expr, sp.Expr]] = {}
     names = iter(sp.numbered_symbols("_w"))
@@ -137,7 +136,7 @@ def _trig_prelude(entries: list[sp.Expr], angles: Sequence[sp.Symbol]):
             continue
         c, s = pair(k)
         replacements[atom] = c if isinstance(atom, sp.cos) else s
-    return prelude, [e.xreplace(replacements) for e in entries]
+    return prelude, replacements
 
 
 @dataclass(frozen=True)
@@ -147,8 +146,24 @@ class _Code:
 
 
 def _generate(entries, printer) -> _Code:
-    return _Code(tuple((printer.doprint(s), printer.doprint(e)) for s, e in entries[0]),
-                 tuple(printer.doprint(e) for e in entries[1]))
+    return _Code(tuple((_print(printer, s), _print(printer, e)) for s, e in entries[0]),
+                 tuple(_print(printer, e) for e in entries[1]))
+
+
+def _print(printer, expr) -> str:
+    """Return ``printer.doprint(expr)``, without its rewriting pass where that changes nothing.
+
+    ``doprint`` first rewrites ``re(...)`` of unevaluated expressions (a ``replace`` over the
+    whole expression, most of the printing time of a large kernel) and notes what it cannot
+    translate as comments; an expression without ``re`` whose printing noted nothing prints
+    the same through ``_print`` alone.
+    """
+    if isinstance(expr, sp.Basic) and not expr.has(sp.re):
+        printer._not_supported, printer._number_symbols = set(), set()
+        text = printer._print(expr)
+        if not (printer._not_supported or printer._number_symbols or "\n" in text):
+            return text
+    return printer.doprint(expr)
 
 
 _TRIG_BLOCK = 256
@@ -160,28 +175,21 @@ def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
 
     ``trig``: the inputs ``(k, i)`` whose ``cos``/``sin`` the scalar code reads as
     ``_s{k}_{i}``/``_c{k}_{i}``, computed a block at a time by ``_trig_columns``. When the
-    scalar code is plain arithmetic (:func:`armkit.numeric.straight.supported`), the numba
-    kernels run it as one emitted body (``_body``, ``_body1``) instead of numba's lowering
-    of each statement.
+    scalar code is plain arithmetic (:func:`armkit.numeric.straight.supported`), the
+    module names it in ``NATIVE`` and the kernel is compiled by LLVM directly
+    (:mod:`armkit.numeric.native`); ``numba_kernels()`` (numba's lowering of the same
+    statements) is the route of any other body, and the fallback.
     """
     args = ", ".join(f"a{k}" for k in range(len(sizes))) + ", out"
     loads = [f"_a{k}_{i} = a{k}[_b, {i}]" for k, size in enumerate(sizes) for i in range(size)]
-    names = [f"_a{k}_{i}" for k, size in enumerate(sizes) for i in range(size)]
-    names += [f"_{x}{k}_{i}" for k, i in trig for x in "sc"]
     emitted = straight.supported(code.statements, code.outputs)
-    arrays = "(" + "".join(f"a{k}, " for k in range(len(sizes))) + ")"
-    if emitted:
-        body = [f"_body({arrays}, {'_t' if trig else 'out'}, out, _b, {'_j' if trig else 0})"]
-        loads, tloads_needed = [], False
-    else:
-        tloads_needed = True
-        body = [f"{name} = {value}" for name, value in code.statements]
-        body += [f"out[_b, {i}] = {value}" for i, value in enumerate(code.outputs)]
+    body = [f"{name} = {value}" for name, value in code.statements]
+    body += [f"out[_b, {i}] = {value}" for i, value in enumerate(code.outputs)]
     vloads = [f"_a{k}_{i} = a{k}[:, {i}]" for k, size in enumerate(sizes) for i in range(size)]
     vbody = [f"{name} = {value}" for name, value in numpy_code.statements]
     vbody += [f"out[:, {i}] = {value}" for i, value in enumerate(numpy_code.outputs)]
     vinner = "\n".join("    " + line for line in vloads + vbody)
-    single = _single_body(code, names if emitted else None, sizes, trig, shape)
+    single = _single_body(code, sizes, trig, shape)
     if trig:
         head = ["_n = out.shape[0]",
                 f"_t = numpy.empty(({2 * len(trig)}, min(_n, {_TRIG_BLOCK})))",
@@ -191,73 +199,65 @@ def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
                  for j, (k, i) in enumerate(trig)]
         head += ["    for _j in range(_m):", "        _b = _b0 + _j"]
         tloads = [f"_s{k}_{i}, _c{k}_{i} = _t[{2 * j}, _j], _t[{2 * j + 1}, _j]"
-                  for j, (k, i) in enumerate(trig)] if tloads_needed else []
+                  for j, (k, i) in enumerate(trig)]
         inner = "\n".join(["    " + line for line in head]
                           + ["            " + line for line in loads + tloads + body])
         loop = f"def loop({args}):\n{inner}\n\n\n"
-        jit_trig = ("    from armkit.numeric.trigkernel import trig_columns as _trig_columns\n"
+        jit_trig = ("    global _trig_columns, _trig1\n"
+                    "    from armkit.numeric.trigkernel import trig_columns as _trig_columns\n"
                     "    from armkit.numeric.trigkernel import trig_one as _trig1\n")
     else:
         inner = "\n".join("        " + line for line in loads + body)
         loop = f"def loop({args}):\n    for _b in range(out.shape[0]):\n{inner}\n\n\n"
         jit_trig = ""
-    bodies = ""
-    if emitted:
-        cells = [tuple(int(c) for c in np.unravel_index(i, shape))
-                 for i in range(len(code.outputs))]
-        bodies = (f"    _STATEMENTS = {tuple(code.statements)!r}\n"
-                  f"    _OUTPUTS = {tuple(code.outputs)!r}\n"
-                  f"    _body = straight_body({tuple(names)!r}, _STATEMENTS, _OUTPUTS,\n"
-                  f"                          {tuple((i,) for i in range(len(code.outputs)))!r},\n"
-                  f"                          {tuple(trig)!r})\n"
-                  f"    _body1 = straight_body({tuple(names)!r}, _STATEMENTS, _OUTPUTS,\n"
-                  f"                           {tuple(cells)!r})\n")
+    native = (f"({tuple(sizes)!r}, {tuple(trig)!r},\n          {tuple(code.statements)!r},\n"
+              f"          {tuple(code.outputs)!r})" if emitted else "None")
     return (f'"""Generated by armkit.numeric.compile; do not edit."""\n'
             f"# emitter and trigonometry: {_EMITTER_DIGEST}\n"
-            f"import math\nimport numpy\n\n\n"
+            f"import math\nimport numpy\n\n"
+            f"NATIVE = {native}\n\n\n"
             f"def vectorized({args}):\n{vinner}\n\n\n"
             + loop
             + f"def single({args}):\n{single}\n\n\n"
-            + "try:\n    import numba\n"
-            + ("    from armkit.numeric.straight import straight_body\n" if emitted else "")
-            + bodies + jit_trig
+            + "def numba_kernels():\n"
+            '    """numba\'s kernels (batch, one state); ImportError without numba."""\n'
+            "    import numba\n"
+            + jit_trig
             + "    serial = numba.njit(cache=True, nogil=True,\n"
             "                        fastmath={'contract', 'reassoc', 'nsz', 'arcp'})(loop)\n"
             "    one = numba.njit(cache=True, nogil=True,\n"
             "                     fastmath={'contract', 'reassoc', 'nsz', 'arcp'})(single)\n"
-            "except (ImportError, RuntimeError):  # no numba, or no file to cache in\n"
-            "    serial = one = None\n")
+            "    return serial, one\n")
 
 
 _EMITTER_DIGEST = source_digest(straight.__file__,
-                                Path(straight.__file__).with_name("trigkernel.py"))[:16]
-"""Part of every kernel's source (so of its file name): numba's disk cache of a kernel,
-which holds the emitted body and the trigonometry it calls, is never reused after either
-changed."""
+                                Path(straight.__file__).with_name("trigkernel.py"),
+                                Path(straight.__file__).with_name("native.py"))[:16]
+"""Part of every kernel's source (so of its file name): the machine code kept for a kernel
+(numba's disk cache, or :mod:`armkit.numeric.native`'s), which holds the trigonometry it
+calls, is never reused after the emitter or the trigonometry changed."""
 
 
-def _single_body(code: _Code, names: list[str] | None, sizes: Sequence[int],
-                 trig: Sequence[tuple[int, int]], shape: tuple[int, ...]) -> str:
+def _single_body(code: _Code, sizes: Sequence[int], trig: Sequence[tuple[int, int]],
+                 shape: tuple[int, ...]) -> str:
     """Body of the generated one-state function ``single`` (indented, without its header).
 
     One state: 1-D inputs, the output in the matrix's own shape, scalar sin/cos from the
-    same polynomials as the block routine; ``names``: the inputs of the emitted body
-    ``_body1`` (``None``: the statements as Python).
+    same polynomials as the block routine.
     """
     sloads = [f"_a{k}_{i} = a{k}[{i}]" for k, size in enumerate(sizes) for i in range(size)]
     sloads += [f"_s{k}_{i}, _c{k}_{i} = _trig1(_a{k}_{i})" for k, i in trig]
-    if names is not None:
-        sbody = [f"_body1(({', '.join(names)},), out, 0)"]
-    else:
-        cells = [", ".join(map(str, np.unravel_index(i, shape)))
-                 for i in range(len(code.outputs))]
-        sbody = [f"{name} = {value}" for name, value in code.statements]
-        sbody += [f"out[{cell}] = {value}"
-                  for cell, value in zip(cells, code.outputs, strict=True)]
+    cells = [", ".join(map(str, np.unravel_index(i, shape))) for i in range(len(code.outputs))]
+    sbody = [f"{name} = {value}" for name, value in code.statements]
+    sbody += [f"out[{cell}] = {value}" for cell, value in zip(cells, code.outputs, strict=True)]
     check = " or ".join(f"a{k}.shape[0] != {size}" for k, size in enumerate(sizes))
     sloads = [f"if {check} or out.shape != {tuple(shape)}:",
               "    raise ValueError('wrong input length or output shape')"] + sloads
     return "\n".join("    " + line for line in sloads + sbody)
+
+
+def _source_digest(source: str) -> str:
+    return hashlib.sha256(source.encode()).hexdigest()[:24]
 
 
 class _MemoryLoader(importlib.abc.SourceLoader):
@@ -279,7 +279,7 @@ def _load(source: str, *, on_disk: bool):
     From a file under the cache directory when numba's disk cache needs one (``on_disk``),
     else from memory.
     """
-    digest = hashlib.sha256(source.encode()).hexdigest()[:24]
+    digest = _source_digest(source)
     name = f"armkit_kernel_{digest}{'' if on_disk else '_memory'}"
     if name in sys.modules:
         return sys.modules[name]
@@ -310,6 +310,78 @@ class _OneStateKernel(Protocol):
         """Stop compiling new signatures: other argument types then raise ``TypeError``."""
 
 
+def _machine_kernels(module, source: str, sizes: tuple[int, ...], shape: tuple[int, ...]):
+    """``(batch kernel, numba's one-state kernel, it is ready, compiler, native one-state)``.
+
+    A straight-line body is compiled by LLVM directly (:mod:`armkit.numeric.native`), any
+    other by numba; None when neither is available (the NumPy backend then).
+    """
+    if module.NATIVE is not None:
+        try:
+            from armkit.numeric import native
+
+            kernels = native.native_kernel(cache_dir() / "kernels", _source_digest(source),
+                                           *module.NATIVE)
+        except (ImportError, OSError, RuntimeError):  # no llvmlite, or it cannot JIT here
+            pass
+        else:
+            batch, single = _native_wrappers(kernels, sizes, shape)
+            return batch, None, True, "llvm", single
+    try:
+        serial, one = module.numba_kernels()
+    except (ImportError, RuntimeError):  # no numba, or no file to cache in
+        return None
+    return serial, one, False, "numba", None
+
+
+def _native_wrappers(kernels, sizes: tuple[int, ...], shape: tuple[int, ...]):
+    """Return the batch and one-state entry points around a native kernel.
+
+    Both check what they pass on (the native code reads raw memory): the batch kernel
+    reads float64 arrays of shape (batch, size) and writes a C-contiguous (batch, width);
+    the one-state kernel ``one(a0, ...)`` 1-D inputs of the input sizes, returning the
+    result in the matrix's shape. Anything else raises TypeError or ValueError (batch
+    inputs of another layout or type are copied first).
+    """
+    from armkit.numeric.native import DATA_OFFSET
+
+    released, held = kernels
+    width = int(np.prod(shape, dtype=np.int64))
+    count = len(sizes)
+    at = DATA_OFFSET if DATA_OFFSET is not None else 0  # (native_kernel refuses None)
+
+    def batch(*arrays: np.ndarray) -> None:
+        if len(arrays) != count + 1:
+            raise TypeError(f"expected {count} input arrays and out")
+        out = arrays[-1]
+        if not (type(out) is np.ndarray and out.dtype == _FLOAT and out.flags.c_contiguous
+                and out.flags.writeable and out.ndim == 2 and out.shape[1] == width):
+            raise TypeError(f"out must be a writable C-contiguous float64 array (batch, {width})")
+        n = out.shape[0]
+        inputs = [np.ascontiguousarray(a, dtype=_FLOAT) for a in arrays[:-1]]
+        for a, size in zip(inputs, sizes, strict=True):
+            if a.shape != (n, size):
+                raise ValueError(f"expected an input of shape {(n, size)}, got {a.shape}")
+        released(n, *[id(a) + at for a in inputs], id(out) + at)
+
+    # the one-state entry point, written out for this kernel's inputs (no loop, no
+    # unpacking: this is the low-latency path); the native code checks that each input is
+    # an exact 1-D float64 ndarray of its size with unit stride (else TypeError) and fills
+    # a fresh result of the matrix's shape
+    names = ", ".join(f"a{k}" for k in range(count))
+    source = (f"def one({names}):\n"
+              f"    out = empty(S)\n"
+              f"    if held({''.join(f'id(a{k}), ' for k in range(count))}id(out), T, D):\n"
+              f"        return out\n"
+              f"    raise TypeError('expected 1-D float64 arrays of the input sizes')\n")
+    scope = {"S": shape, "held": held, "empty": np.empty, "T": id(np.ndarray),
+             "D": id(_FLOAT)}
+    exec(compile(source, "<one-state kernel>", "exec"), scope)  # noqa: S102 - our own text
+    one = scope["one"]
+
+    return batch, one
+
+
 @dataclass(frozen=True, eq=False)
 class CompiledFunction(RichDisplay):
     """A compiled, batched matrix function (build with :func:`compile_matrix`).
@@ -323,6 +395,11 @@ class CompiledFunction(RichDisplay):
     sizes : tuple of int
         Length of each input group.
     backend : {"numba", "numpy"}
+        ``"numba"``: compiled to machine code (see ``compiler``).
+    compiler : {"llvm", "numba", ""}
+        Who compiled the kernel: ``"llvm"`` for a straight-line body compiled by LLVM
+        directly (:mod:`armkit.numeric.native`, numba not imported), ``"numba"`` for any
+        other body, ``""`` for the NumPy backend.
     source : str
         The generated Python source.
     operations : int
@@ -338,14 +415,21 @@ class CompiledFunction(RichDisplay):
     _entry: Callable = field(init=False, repr=False)
     _one: _OneStateKernel | None = field(init=False, repr=False)
     _width: int = field(init=False, repr=False)
+    compiler: str = field(init=False, default="")
     _one_ready: bool = field(init=False, repr=False, default=False)
+    _single: Callable | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self):
-        numba_backend = self.backend == "numba"
-        entry = self._module.serial if numba_backend else self._module.vectorized
-        object.__setattr__(self, "_entry", entry)
-        object.__setattr__(self, "_one", getattr(self._module, "one", None)
-                           if numba_backend else None)
+        kernels = _machine_kernels(self._module, self.source, self.sizes, self.shape) \
+            if self.backend == "numba" else None
+        if kernels is None:
+            object.__setattr__(self, "backend", "numpy")
+            kernels = (self._module.vectorized, None, False, "", None)
+        object.__setattr__(self, "_entry", kernels[0])
+        object.__setattr__(self, "_one", kernels[1])
+        object.__setattr__(self, "_one_ready", kernels[2])
+        object.__setattr__(self, "compiler", kernels[3])
+        object.__setattr__(self, "_single", kernels[4])
         object.__setattr__(self, "_width", int(np.prod(self.shape, dtype=np.int64)))
 
     def __call__(self, *arrays, out: np.ndarray | None = None) -> np.ndarray:
@@ -362,7 +446,14 @@ class CompiledFunction(RichDisplay):
         """
         # one state: the low-latency kernel; batches never reach it (numba takes ~90 us to
         # refuse a call it has no signature for)
-        if self._one is not None and out is None and arrays and type(
+        single = self._single
+        if single is not None:  # a native kernel: its own checks, its own result
+            if out is None:
+                try:
+                    return single(*arrays)
+                except TypeError:  # not one state of exact float64 arrays: see below
+                    pass
+        elif self._one is not None and out is None and arrays and type(
                 arrays[0]) is np.ndarray and arrays[0].ndim == 1:
             if not self._one_ready:
                 result = self._first_state(arrays)
@@ -453,17 +544,76 @@ class CompiledFunction(RichDisplay):
 
 
 def _prepare(matrix, inputs, params, what):
+    """Return the shape, the entries (inputs renamed, trigonometry named) and the prelude."""
     m = sp.Matrix(matrix) if isinstance(matrix, sp.MatrixBase) else sp.Matrix([[matrix]])
     m = substitute(m, params)
     flat = [s for group in inputs for s in group]
-    leftover = m.free_symbols - set(flat)
+    entries = [sp.S(e) for e in m]
+    free, trig = _symbols_and_trig(entries)
+    if free is None:  # something other than arithmetic and functions: SymPy's own walk
+        free = m.free_symbols
+    leftover = free - set(flat)
     if leftover:
         names = ", ".join(sorted(map(str, leftover)))
         raise MissingValueError(f"{what} needs numeric values for {names} "
                                 "(give them in [params])")
     rename = {s: sp.Symbol(f"_a{k}_{i}", real=True) for k, group in enumerate(inputs)
               for i, s in enumerate(group)}
-    return m.shape, [sp.S(e).xreplace(rename) for e in m], [rename[s] for s in flat]
+    # renaming and the trigonometric recurrences in one rebuild of the entries (each
+    # rebuild of a large matrix costs SymPy's evaluation of every product and sum again)
+    atoms = {a: a.xreplace(rename) for a in trig}
+    symbols = [rename[s] for s in flat]
+    prelude, named = _trig_prelude(set(atoms.values()), symbols)
+    mapping = dict(rename)
+    mapping.update((a, named[r]) for a, r in atoms.items() if r in named)
+    done: dict = {}
+    return m.shape, [_xreplace(e, mapping, done) for e in entries], prelude
+
+
+_PLAIN = (sp.Add, sp.Mul, sp.Pow, sp.Atom, sp.Function)
+"""Nodes whose free symbols are those of their arguments (no bound variables)."""
+
+
+def _symbols_and_trig(entries):
+    """Return the free symbols (None: not only plain nodes) and the cos/sin calls.
+
+    One walk over the entries' graph, each shared subexpression visited once (SymPy's
+    ``free_symbols`` and ``atoms`` walk the tree, a shared subexpression once per use).
+    """
+    seen: set = set()
+    symbols: set = set()
+    trig: set = set()
+    plain = True
+    stack = list(entries)
+    while stack:
+        node = stack.pop()
+        if node in seen:
+            continue
+        seen.add(node)
+        if node.is_Symbol:
+            symbols.add(node)
+            continue
+        if isinstance(node, (sp.cos, sp.sin)):
+            trig.add(node)
+        elif not isinstance(node, _PLAIN):
+            plain = False
+        stack.extend(a for a in node.args if isinstance(a, sp.Basic))
+    return (symbols if plain else None), trig
+
+
+def _xreplace(node, rule, done: dict):
+    """Return ``node.xreplace(rule)``, each shared subexpression rebuilt once (``done``)."""
+    if node in rule:
+        return rule[node]
+    found = done.get(node)
+    if found is not None:
+        return found
+    args = node.args
+    new = [_xreplace(a, rule, done) if isinstance(a, sp.Basic) else a for a in args]
+    result = node.func(*new) if any(n is not a for n, a in zip(new, args, strict=True)) \
+        else node
+    done[node] = result
+    return result
 
 
 def compile_matrix(matrix: sp.MatrixBase | sp.Expr, inputs: Sequence[Sequence[sp.Symbol]],
@@ -566,8 +716,6 @@ def stored_function(parts: Sequence[str]) -> CompiledFunction | None:
         return None
     backend = entry["backend"]
     module = _load(entry["source"], on_disk=backend == "numba")
-    if backend == "numba" and module.serial is None:
-        backend = "numpy"
     compiled = CompiledFunction(tuple(entry["shape"]), tuple(entry["sizes"]), backend,
                                 entry["source"], entry["operations"], module)
     _STORED[key] = compiled
@@ -588,12 +736,15 @@ _STORED: dict[str, CompiledFunction] = {}
 
 def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunction:
     """Generate, load and wrap the kernel of ``matrix`` (the work of :func:`compile_matrix`)."""
-    shape, entries, symbols = _prepare(matrix, inputs, params, what)
-    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries))
+    shape, entries, prelude = _prepare(matrix, inputs, params, what)
+    symbols = [sp.Symbol(f"_a{k}_{i}", real=True) for k, group in enumerate(inputs)
+               for i in range(len(group))]
+    key = (backend, tuple(shape), tuple(len(g) for g in inputs), tuple(entries),
+           tuple(prelude))
     found = _COMPILED_MATRICES.get(key)
     if found is not None:  # the same matrix (after substitution) compiled before
         return found
-    statements, outputs = _reduce(entries, symbols)
+    statements, outputs = _reduce(prelude, entries)
     operations = sum(sp.count_ops(e) for _, e in statements) + sum(map(sp.count_ops, outputs))
     sizes = tuple(len(g) for g in inputs)
     used, trig_names = _trig_inputs(statements, outputs, symbols, sizes)
@@ -611,8 +762,6 @@ def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunctio
                            NumPyPrinter({"fully_qualified_modules": True}))
     source = _kernel_source(scalar, vector, sizes, used, tuple(shape))
     module = _load(source, on_disk=backend == "numba")
-    if backend == "numba" and module.serial is None:
-        backend = "numpy"
     compiled = CompiledFunction(tuple(shape), sizes, backend, source, operations, module)
     if len(_COMPILED_MATRICES) >= _COMPILED_MATRICES_MAX:
         _COMPILED_MATRICES.clear()
@@ -620,13 +769,12 @@ def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunctio
     return compiled
 
 
-def _reduce(entries, symbols):
+def _reduce(prelude, replaced):
     """Return the ordered assignments and the output expressions after CSE.
 
     The trig recurrences of :func:`_trig_prelude` join the common subexpressions, and
     :func:`_order` sorts them all so that each is assigned before it is read.
     """
-    prelude, replaced = _trig_prelude(entries, symbols)
     replacements, reduced = sp.cse([e for _, e in prelude] + replaced,
                                    symbols=sp.numbered_symbols("_t"))
     head = [(s, e) for s, e in replacements]
