@@ -118,6 +118,15 @@ class AvoidanceController:
     escape : float
         ``predictive``: time without progress towards B [s] after which the law escapes
         (wider self-motion search, both sides, margins that let it reach B); 0 = never.
+    clearance_steps : int
+        ``predictive``: samples past the horizon (same spacing) where only the clearance
+        is predicted, a softer constraint (sweeps of the inner links seen earlier).
+    goal_side : float
+        ``predictive``: when the known obstacle nearest B is within this gap of B [m] and
+        on the base's side of B, both sides of the path are allowed (0 = never).
+    stop_at_goal : bool
+        ``predictive``: the rollouts stop moving when the reference reaches B (at least
+        one sample of motion), instead of holding the velocity past B.
     """
 
     scheme: Scheme
@@ -139,6 +148,9 @@ class AvoidanceController:
     look_reach: float = 1.3
     manipulability: float = 0.0
     escape: float = 0.5
+    clearance_steps: int = 2
+    goal_side: float = 0.3
+    stop_at_goal: bool = True
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -490,7 +502,8 @@ def _predictive(controller: AvoidanceController, p_desired: np.ndarray,
     params = np.array([c.epsilon, c.activation, c.horizon / c.horizon_steps, c.horizon_steps,
                        *PREDICTIVE_STEPS, w_barrier, c.look, w_effort, w_jump, reach,
                        float(("free", "base", "away").index(c.side)), c.escape,
-                       float(context.dt), *PREDICTIVE_ESCAPE])
+                       float(context.dt), *PREDICTIVE_ESCAPE, c.clearance_steps,
+                       c.goal_side, PREDICTIVE_FAR_WEIGHT, float(c.stop_at_goal)])
     m = context.q.shape[0]
     dq, state, _, mode = predictive_kernel(
         np.ascontiguousarray(context.q, dtype=float), np.asarray(context.lengths, float),
@@ -512,6 +525,10 @@ PREDICTIVE_STEPS = (0.005, 0.0, 0.02, 0.6, 1.0)
 the bounds a_max [m] of the sideways offset of the reference, c_max [rad/s]."""
 PREDICTIVE_WEIGHTS = (1e3, 1e-3, 0.1)
 """``predictive``: weights w_barrier, w_effort [m²s²], w_jump [m²s²/rad²] of the cost."""
+PREDICTIVE_FAR_WEIGHT = 1e3
+"""``predictive``: the weight of a predicted clearance below epsilon in the samples past
+the horizon (``clearance_steps``): far above the tracking cost, far below the horizon's
+own constraint (10⁶), so it ranks the candidates that keep the horizon's constraint."""
 PREDICTIVE_ESCAPE = (0.01, 4.0, 0.2)
 """``predictive``: the progress [m] that resets the stall timer, the factor of the
 parameter steps while stalled, and (as a fraction of epsilon) the gap between B and the

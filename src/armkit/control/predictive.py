@@ -134,6 +134,7 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, p
     """
     step, steps = params[2], int(params[3])
     w_b, w_v, w_u, w_jump, reach = params[9], params[10], params[11], params[12], params[13]
+    extra, w_far, stop_at_goal = int(params[20]), params[22], params[23] > 0.0
     n = lengths.shape[0]
     speed = np.hypot(v_d[0], v_d[1])
     remaining = np.hypot(B[0] - p_d[0], B[1] - p_d[1])
@@ -150,24 +151,41 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, p
         cth[k], sth[k] = C0[k], S0[k]
         cw[k], sw[k] = np.cos(step * omega), np.sin(step * omega)
     lowest = np.inf
+    lowest_far = np.inf
     penalty = 0.0
+    far = 0.0
     P[0, 0] = 0.0
     P[0, 1] = 0.0
-    for i in range(1, steps + 1):
-        if cost + penalty > bound:
-            return cost + penalty
-        for k in range(n):
-            ck = cth[k] * cw[k] - sth[k] * sw[k]
-            sth[k] = sth[k] * cw[k] + cth[k] * sw[k]
-            cth[k] = ck
-            P[k + 1, 0] = P[k, 0] + lengths[k] * cth[k]
-            P[k + 1, 1] = P[k, 1] + lengths[k] * sth[k]
-        shift = min(i * step * speed, remaining)
-        ex = P[n, 0] - (p_d[0] + shift * ux)
-        ey = P[n, 1] - (p_d[1] + shift * uy)
-        cost += ex * ex + ey * ey
-        if w_v > 0.0:
-            cost += w_v * _look(P, reach)
+    cap = np.inf   # stop_at_goal: the arm stops when the reference reaches B
+    if stop_at_goal and speed > 0.0:
+        cap = max(remaining / speed, step)
+    frozen = False
+    for i in range(1, steps + extra + 1):
+        if cost + penalty + far > bound:
+            return cost + penalty + far
+        if i * step <= cap:
+            for k in range(n):
+                ck = cth[k] * cw[k] - sth[k] * sw[k]
+                sth[k] = sth[k] * cw[k] + cth[k] * sw[k]
+                cth[k] = ck
+                P[k + 1, 0] = P[k, 0] + lengths[k] * cth[k]
+                P[k + 1, 1] = P[k, 1] + lengths[k] * sth[k]
+        elif not frozen:   # the configuration at the cap, held for the rest
+            frozen = True
+            omega = 0.0
+            for k in range(n):
+                omega += dq[k]
+                cc, ss = np.cos(cap * omega), np.sin(cap * omega)
+                cth[k], sth[k] = C0[k] * cc - S0[k] * ss, S0[k] * cc + C0[k] * ss
+                P[k + 1, 0] = P[k, 0] + lengths[k] * cth[k]
+                P[k + 1, 1] = P[k, 1] + lengths[k] * sth[k]
+        if i <= steps:   # the samples beyond `steps` check the clearance only
+            shift = min(i * step * speed, remaining)
+            ex = P[n, 0] - (p_d[0] + shift * ux)
+            ey = P[n, 1] - (p_d[1] + shift * uy)
+            cost += ex * ex + ey * ey
+            if w_v > 0.0:
+                cost += w_v * _look(P, reach)
         # -- several (moving) obstacles: the minimum over the known ones ----------------
         H = np.inf
         for o in range(known.shape[0]):
@@ -175,18 +193,23 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, p
                 tau = i * step
                 H = min(H, _clearance(P, center[o, 0] + tau * velocity[o, 0],
                                       center[o, 1] + tau * velocity[o, 1], radius[o]))
-        if H < np.inf:
+        if H < np.inf and i > steps:   # beyond the horizon: a softer constraint only
+            lowest_far = min(lowest_far, H)
+            if lowest_far < epsilon:
+                far = w_far * (1.0 + epsilon - lowest_far)
+        elif H < np.inf:
             lowest = min(lowest, H)
             if H < d_safe:
                 cost += w_b * (d_safe - H) ** 2
             if lowest < epsilon:
                 penalty = 1e6 * (1.0 + epsilon - lowest)
-    return cost + penalty
+    return cost + penalty + far
 
 
 PARAMS = ("epsilon", "d_safe", "step", "steps", "delta_a", "unused", "delta_c", "a_max",
           "c_max", "w_barrier", "w_look", "w_effort", "w_jump", "look_reach", "side",
-          "escape_after", "dt", "progress", "escape_search", "margin_floor")
+          "escape_after", "dt", "progress", "escape_search", "margin_floor", "clearance_steps",
+          "goal_side", "w_far", "stop_at_goal")
 """Order of the entries of the kernel's parameter vector (side: 0 free, 1 base, 2 away;
 escape_after [s] = 0 turns the escape off)."""
 
@@ -296,7 +319,7 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
     delta = params[4:7]
     a_max, c_max, side = params[7], params[8], params[14]
     escape_after, dt, progress = params[15], params[16], params[17]
-    search, floor = params[18], params[19]
+    search, floor, goal_side = params[18], params[19], params[21]
     out = np.zeros((m, n))
     new_state = state.copy()
     best_cost = np.full(m, np.inf)
@@ -328,7 +351,13 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
         epsilon, d_safe = goal_margins(B, center[i, max(o, 0)], radius[i, max(o, 0)], o >= 0,
                                        params[0], params[1], floor * params[0])
         low, high = -a_max, a_max
-        if side == 1.0 and not stalled:   # "base": only towards the base's side of the path
+        beyond = False   # an obstacle near B on the base's side of B: pass on B's side
+        if o >= 0 and goal_side > 0.0:
+            gap = (np.hypot(B[0] - center[i, o, 0], B[1] - center[i, o, 1]) - radius[i, o])
+            offset = ((B[0] - center[i, o, 0]) * u_perp[0]
+                      + (B[1] - center[i, o, 1]) * u_perp[1])
+            beyond = gap < goal_side and offset < 0.0
+        if side == 1.0 and not stalled and not beyond:   # "base": the base's side only
             low = 0.0
         elif side == 2.0 and known[i, 0]:   # "away": away from the estimated centre
             offset = ((center[i, 0, 0] - B[0]) * u_perp[0]

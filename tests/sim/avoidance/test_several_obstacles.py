@@ -130,16 +130,22 @@ def test_the_true_obstacle_moves_at_its_velocity():
 def test_static_sweeps_keep_their_store_id():
     """The new obstacle keys enter the sweep id only when used; the laws' settings always do.
 
-    The built-in ex1's id is pinned: it changed once in 0.3, when the predictive law gained
-    its goal margins and stall escape (its 0.2 rows would be stale), and must not change
-    by accident. A moving spec, or another escape time, gets another id.
+    The built-in ex1's id is pinned: it changed in 0.3, when the predictive law gained its
+    goal margins and stall escape (its 0.2 rows would be stale), and again when it gained
+    the clearance-only samples, the goal side rule and the stop at B (issue 21), and must
+    not change by accident. A moving spec, another escape time or any of the new settings
+    gets another id.
     """
     exam = read_scenario(load_spec("exam-2020-09-11/ex1"))
-    assert sweep_id(exam) == "6dceaa493dc7f294"
+    assert sweep_id(exam) == "cf266a6fea59abed"
     assert sweep_id(read_scenario(load_spec("avoidance/moving-obstacle"))) != sweep_id(exam)
     laws = tuple(replace(c, escape=0.0) if c.scheme == "predictive" else c
                  for c in exam.controllers)
     assert sweep_id(replace(exam, controllers=laws)) != sweep_id(exam)
+    for change in ({"clearance_steps": 0}, {"goal_side": 0.0}, {"stop_at_goal": False}):
+        laws = tuple(replace(c, **change) if c.scheme == "predictive" else c
+                     for c in exam.controllers)
+        assert sweep_id(replace(exam, controllers=laws)) != sweep_id(exam)
 
 
 def test_count_one_is_the_one_obstacle_distribution():

@@ -47,7 +47,8 @@ CASE_KEYS = ("center", "radius", "velocity")
 SENSOR_KEYS = ("range", "rays", "noise")
 CONTROLLER_KEYS = ("name", "label", "clearance", "epsilon", "alpha", "Kp", "activation",
                    "k_avoid", "gamma", "mu", "constraints", "smoothing", "horizon",
-                   "horizon_steps", "side", "look", "look_reach", "manipulability", "escape")
+                   "horizon_steps", "side", "look", "look_reach", "manipulability", "escape",
+                   "clearance_steps", "goal_side", "stop_at_goal")
 SCHEME_DEFAULTS: dict[str, dict[str, float]] = {
     # per scheme, the defaults that differ from the common ones (lengths in units of L),
     # chosen by measurement on 1,000-episode subsets (docs/obstacle-avoidance.md)
@@ -402,7 +403,7 @@ def _default_controller(scheme: Scheme, L: float) -> AvoidanceController:
     return AvoidanceController(
         scheme, epsilon=own.get("epsilon", 0.1) * L, activation=own.get("activation", 0.3) * L,
         alpha=0.5, k_avoid=1.0, mu=own.get("mu", 0.1), gamma=own.get("gamma", 5.0),
-        smoothing=0.05 * L, look_reach=1.3 * L)
+        smoothing=0.05 * L, look_reach=1.3 * L, goal_side=0.3 * L)
 
 
 def _read_controller(row: Table, L: float) -> AvoidanceController:
@@ -430,7 +431,10 @@ def _read_controller(row: Table, L: float) -> AvoidanceController:
         look=row.value("look", 0.0, nonnegative=True),
         look_reach=row.value("look_reach", 1.3 * L, positive=True),
         manipulability=row.value("manipulability", 0.0, nonnegative=True),
-        escape=row.value("escape", 0.5, nonnegative=True))
+        escape=row.value("escape", 0.5, nonnegative=True),
+        clearance_steps=row.integer("clearance_steps", 2, minimum=0, maximum=20),
+        goal_side=row.value("goal_side", 0.3 * L, nonnegative=True),
+        stop_at_goal=row.boolean("stop_at_goal", True))
     if controller.activation <= controller.epsilon:
         raise row.error("activation", f"activation ({controller.activation:g}) must be "
                         f"larger than epsilon ({controller.epsilon:g})")
