@@ -22,13 +22,22 @@ horizon (``steps`` samples of ``step`` seconds), its cost is
    + 10^6 [\min_j H(q_j) < \epsilon] (1 + \epsilon - \min_j H(q_j)),
 
 the last term the clearance *constraint* (violating candidates are chosen only when
-every candidate violates it, then the one violating least). :math:`V = \tfrac12
+every candidate violates it, then the one violating least). ``clearance_steps`` more
+samples past the horizon (same spacing) predict the clearance only, with a softer
+constraint :math:`w_f [\min_j H(q_j) < \epsilon] (1 + \epsilon - \min_j H(q_j))` over
+them (:math:`w_f = 10^3`: above any tracking cost, below the horizon's own constraint), so
+a sweep of the inner links into the obstacle that the 1 s horizon sees too late ranks
+the candidates that keep the horizon's constraint. With ``stop_at_goal`` the rollouts
+move only until the reference reaches B (at least one sample), as the arm does, instead
+of holding the velocity past B. :math:`V = \tfrac12
 \sum_k \max(0, \lVert p_k - p_e\rVert - \rho_v)^2` over the joints is the *look* term:
 it keeps the links within :math:`\rho_v` of the end-effector sensor, so an obstacle
 that comes near a link is in the sensor's range first (it uses the sensor's range
 only, not the obstacle). With ``side = "base"`` the sideways offset may only point
 to the base's side (``a >= 0``): passing an obstacle on the path on the far side
-wraps the links around it (docs/obstacle-avoidance.md).
+wraps the links around it (docs/obstacle-avoidance.md). Except next to B: when the known
+obstacle nearest B is within ``goal_side`` of B and on the base's side of B, both signs
+are allowed (passing under it leaves the end effector below B, a trap).
 
 Two rules concern the goal. The margins :math:`\epsilon, d_s` are lowered to what
 arriving at B needs when the estimated obstacle is next to B (:func:`goal_margins`).

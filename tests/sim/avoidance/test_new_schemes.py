@@ -86,10 +86,11 @@ def test_side_selection_changes_only_episodes_with_an_obstacle_to_pass(builtin):
     """Passing on the far side wraps the links; side = "base" changes only such episodes."""
     base = replace(builtin.controller("predictive"), side="base")
     free = replace(base, side="free", label="free")
-    # episode 34: an obstacle just below the path, between it and the base; the free law
+    # episode 242: an obstacle below the path, between it and the base; the free law
     # lifts the end effector away from the base and the links, following, wrap around it
-    a = simulate_episode(builtin, base, 34)[0]
-    b = simulate_episode(builtin, free, 34)[0]
+    # (episode 34 showed it before issue 21; the new defaults let the free law pass there)
+    a = simulate_episode(builtin, base, 242)[0]
+    b = simulate_episode(builtin, free, 242)[0]
     assert a.status[0] == SUCCESS and b.status[0] == COLLISION
     assert not b.blind_near[0]      # it was seen: the choice of side, not the sensor
     # an obstacle the sensor never sees (behind the base): the same outcome (the free
@@ -179,9 +180,63 @@ def test_escape_changes_the_commands_only_from_the_first_stall(small):
 
 @pytest.mark.slow
 def test_the_escape_turns_a_stall_next_to_b_into_an_arrival(builtin):
-    """Episode 1575 (obstacle beyond B, 0.2 L from it): stuck without the escape, done with it."""
-    law = builtin.controller("predictive")
+    """Episode 1575 (obstacle beyond B, 0.2 L from it): stuck without the escape, done with it.
+
+    Shown on the law before issue 21: with its rules (the defaults since) the law arrives
+    there without the escape, and the escape changes none of the 113 episodes that were
+    stuck before.
+    """
+    law = replace(builtin.controller("predictive"), clearance_steps=0, goal_side=0.0,
+                  stop_at_goal=False)
     with_escape = simulate_episode(builtin, law, 1575)[0]
     without = simulate_episode(builtin, replace(law, escape=0.0), 1575)[0]
     assert with_escape.sensed[0] and without.sensed[0]
     assert without.status[0] == STUCK and with_escape.status[0] == SUCCESS
+
+
+@pytest.mark.slow
+def test_the_issue_21_rules_change_nothing_when_no_obstacle_is_known(builtin):
+    """Clearance-only samples and the goal side act only with an obstacle known."""
+    law = builtin.controller("predictive")
+    assert law.clearance_steps > 0 and law.goal_side > 0.0 and law.stop_at_goal
+    unseen = obstacle((-0.3, -2.6), 0.2)
+    a = simulate_episode(builtin, law, 3, unseen)[0]
+    b = simulate_episode(builtin, replace(law, clearance_steps=0, goal_side=0.0), 3, unseen)[0]
+    assert not a.sensed[0] and a.status[0] == SUCCESS
+    for name in METRICS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+@pytest.mark.slow
+def test_the_stop_at_b_changes_the_commands_only_in_the_last_rollout(builtin):
+    """The rollouts stop at B: the commands change only once B is within one rollout."""
+    law = builtin.controller("predictive")
+    unseen = obstacle((-0.3, -2.6), 0.2)
+    _, on = simulate_episode(builtin, law, 3, unseen, record=True)
+    _, off = simulate_episode(builtin, replace(law, stop_at_goal=False), 3, unseen,
+                              record=True)
+    rollout = law.horizon / law.horizon_steps * (law.horizon_steps + law.clearance_steps)
+    n = min(len(on.dq), len(off.dq))
+    differ = np.nonzero(np.any(on.dq[:n] != off.dq[:n], axis=-1))[0]
+    assert differ.size
+    # the reference reaches B at the duration: before that minus one rollout, the same bits
+    assert on.t[differ[0]] >= builtin.task.duration - rollout - 1e-9
+
+
+@pytest.mark.slow
+def test_each_issue_21_rule_turns_its_failure_into_an_arrival(builtin):
+    """Built-in episodes where each rule, taken out of the defaults, brings the failure back.
+
+    74: a small obstacle below the path (link 2 sweeps into it; the clearance-only samples
+    see it); 6240: an obstacle 0.17 L below B (the goal side); 2211: an obstacle 0.2 L
+    below and beyond B (the rollouts that stop at B).
+    """
+    law = builtin.controller("predictive")
+    for episode, change, failure in ((74, {"clearance_steps": 0}, COLLISION),
+                                     (6240, {"goal_side": 0.0}, STUCK),
+                                     (2211, {"stop_at_goal": False}, STUCK)):
+        with_rule = simulate_episode(builtin, law, episode)[0]
+        without = simulate_episode(builtin, replace(law, **change), episode)[0]
+        assert with_rule.sensed[0] and without.sensed[0]
+        assert with_rule.status[0] == SUCCESS and without.status[0] == failure, episode
+        assert not without.blind_near[0]

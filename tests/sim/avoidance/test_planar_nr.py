@@ -1,5 +1,7 @@
 """Planar nR arms (n = 3..7): start configuration, every law batched = one episode, 3R pinned."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from obstacle_test_specs import write_small
@@ -130,10 +132,17 @@ EX1_BEFORE = {
 
 @pytest.mark.slow
 def test_ex1_results_are_those_before_the_nr_generalisation():
-    """The 3R exam's episodes give the numbers they gave before (every law)."""
+    """The 3R exam's episodes give the numbers they gave before (every law).
+
+    The predictive law's numbers are those of its settings then: without the rules of
+    issue 21 (clearance-only samples, goal side, stop at B), the defaults since.
+    """
     scenario = read_scenario(load_spec("exam-2020-09-11/ex1"))
     for name, rows in EX1_BEFORE.items():
-        m = simulate_batch(scenario, scenario.controller(name), [5, 39])
+        law = scenario.controller(name)
+        if law.scheme == "predictive":
+            law = replace(law, clearance_steps=0, goal_side=0.0, stop_at_goal=False)
+        m = simulate_batch(scenario, law, [5, 39])
         got = np.column_stack((m.status, m.end_time, m.path_error_rms, m.min_clearance))
         np.testing.assert_array_equal(got[:, 0], [r[0] for r in rows], err_msg=name)
         np.testing.assert_allclose(got[:, 1:], np.array(rows)[:, 1:], rtol=1e-8, atol=1e-6,
