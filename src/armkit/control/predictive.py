@@ -169,6 +169,11 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, p
     if stop_at_goal and speed > 0.0:
         cap = max(remaining / speed, step)
     frozen = False
+    for o in range(known.shape[0]):   # the clearance-only samples need a known obstacle
+        if known[o]:
+            break
+    else:
+        extra = 0
     for i in range(1, steps + extra + 1):
         if cost + penalty + far > bound:
             return cost + penalty + far
