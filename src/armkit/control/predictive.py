@@ -22,13 +22,22 @@ horizon (``steps`` samples of ``step`` seconds), its cost is
    + 10^6 [\min_j H(q_j) < \epsilon] (1 + \epsilon - \min_j H(q_j)),
 
 the last term the clearance *constraint* (violating candidates are chosen only when
-every candidate violates it, then the one violating least). :math:`V = \tfrac12
+every candidate violates it, then the one violating least). ``clearance_steps`` more
+samples past the horizon (same spacing) predict the clearance only, with a softer
+constraint :math:`w_f [\min_j H(q_j) < \epsilon] (1 + \epsilon - \min_j H(q_j))` over
+them (:math:`w_f = 10^3`: above any tracking cost, below the horizon's own constraint), so
+a sweep of the inner links into the obstacle that the 1 s horizon sees too late ranks
+the candidates that keep the horizon's constraint. With ``stop_at_goal`` the rollouts
+move only until the reference reaches B (at least one sample), as the arm does, instead
+of holding the velocity past B. :math:`V = \tfrac12
 \sum_k \max(0, \lVert p_k - p_e\rVert - \rho_v)^2` over the joints is the *look* term:
 it keeps the links within :math:`\rho_v` of the end-effector sensor, so an obstacle
 that comes near a link is in the sensor's range first (it uses the sensor's range
 only, not the obstacle). With ``side = "base"`` the sideways offset may only point
 to the base's side (``a >= 0``): passing an obstacle on the path on the far side
-wraps the links around it (docs/obstacle-avoidance.md).
+wraps the links around it (docs/obstacle-avoidance.md). Except next to B: when the known
+obstacle nearest B is within ``goal_side`` of B and on the base's side of B, both signs
+are allowed (passing under it leaves the end effector below B, a trap).
 
 Two rules concern the goal. The margins :math:`\epsilon, d_s` are lowered to what
 arriving at B needs when the estimated obstacle is next to B (:func:`goal_margins`).
@@ -134,6 +143,7 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, p
     """
     step, steps = params[2], int(params[3])
     w_b, w_v, w_u, w_jump, reach = params[9], params[10], params[11], params[12], params[13]
+    extra, w_far, stop_at_goal = int(params[20]), params[22], params[23] > 0.0
     n = lengths.shape[0]
     speed = np.hypot(v_d[0], v_d[1])
     remaining = np.hypot(B[0] - p_d[0], B[1] - p_d[1])
@@ -150,24 +160,46 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, p
         cth[k], sth[k] = C0[k], S0[k]
         cw[k], sw[k] = np.cos(step * omega), np.sin(step * omega)
     lowest = np.inf
+    lowest_far = np.inf
     penalty = 0.0
+    far = 0.0
     P[0, 0] = 0.0
     P[0, 1] = 0.0
-    for i in range(1, steps + 1):
-        if cost + penalty > bound:
-            return cost + penalty
-        for k in range(n):
-            ck = cth[k] * cw[k] - sth[k] * sw[k]
-            sth[k] = sth[k] * cw[k] + cth[k] * sw[k]
-            cth[k] = ck
-            P[k + 1, 0] = P[k, 0] + lengths[k] * cth[k]
-            P[k + 1, 1] = P[k, 1] + lengths[k] * sth[k]
-        shift = min(i * step * speed, remaining)
-        ex = P[n, 0] - (p_d[0] + shift * ux)
-        ey = P[n, 1] - (p_d[1] + shift * uy)
-        cost += ex * ex + ey * ey
-        if w_v > 0.0:
-            cost += w_v * _look(P, reach)
+    cap = np.inf   # stop_at_goal: the arm stops when the reference reaches B
+    if stop_at_goal and speed > 0.0:
+        cap = max(remaining / speed, step)
+    frozen = False
+    for o in range(known.shape[0]):   # the clearance-only samples need a known obstacle
+        if known[o]:
+            break
+    else:
+        extra = 0
+    for i in range(1, steps + extra + 1):
+        if cost + penalty + far > bound:
+            return cost + penalty + far
+        if i * step <= cap:
+            for k in range(n):
+                ck = cth[k] * cw[k] - sth[k] * sw[k]
+                sth[k] = sth[k] * cw[k] + cth[k] * sw[k]
+                cth[k] = ck
+                P[k + 1, 0] = P[k, 0] + lengths[k] * cth[k]
+                P[k + 1, 1] = P[k, 1] + lengths[k] * sth[k]
+        elif not frozen:   # the configuration at the cap, held for the rest
+            frozen = True
+            omega = 0.0
+            for k in range(n):
+                omega += dq[k]
+                cc, ss = np.cos(cap * omega), np.sin(cap * omega)
+                cth[k], sth[k] = C0[k] * cc - S0[k] * ss, S0[k] * cc + C0[k] * ss
+                P[k + 1, 0] = P[k, 0] + lengths[k] * cth[k]
+                P[k + 1, 1] = P[k, 1] + lengths[k] * sth[k]
+        if i <= steps:   # the samples beyond `steps` check the clearance only
+            shift = min(i * step * speed, remaining)
+            ex = P[n, 0] - (p_d[0] + shift * ux)
+            ey = P[n, 1] - (p_d[1] + shift * uy)
+            cost += ex * ex + ey * ey
+            if w_v > 0.0:
+                cost += w_v * _look(P, reach)
         # -- several (moving) obstacles: the minimum over the known ones ----------------
         H = np.inf
         for o in range(known.shape[0]):
@@ -175,18 +207,23 @@ def rollout_cost(q, dq, lengths, p_d, v_d, B, center, radius, known, velocity, p
                 tau = i * step
                 H = min(H, _clearance(P, center[o, 0] + tau * velocity[o, 0],
                                       center[o, 1] + tau * velocity[o, 1], radius[o]))
-        if H < np.inf:
+        if H < np.inf and i > steps:   # beyond the horizon: a softer constraint only
+            lowest_far = min(lowest_far, H)
+            if lowest_far < epsilon:
+                far = w_far * (1.0 + epsilon - lowest_far)
+        elif H < np.inf:
             lowest = min(lowest, H)
             if H < d_safe:
                 cost += w_b * (d_safe - H) ** 2
             if lowest < epsilon:
                 penalty = 1e6 * (1.0 + epsilon - lowest)
-    return cost + penalty
+    return cost + penalty + far
 
 
 PARAMS = ("epsilon", "d_safe", "step", "steps", "delta_a", "unused", "delta_c", "a_max",
           "c_max", "w_barrier", "w_look", "w_effort", "w_jump", "look_reach", "side",
-          "escape_after", "dt", "progress", "escape_search", "margin_floor")
+          "escape_after", "dt", "progress", "escape_search", "margin_floor", "clearance_steps",
+          "goal_side", "w_far", "stop_at_goal")
 """Order of the entries of the kernel's parameter vector (side: 0 free, 1 base, 2 away;
 escape_after [s] = 0 turns the escape off)."""
 
@@ -296,7 +333,7 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
     delta = params[4:7]
     a_max, c_max, side = params[7], params[8], params[14]
     escape_after, dt, progress = params[15], params[16], params[17]
-    search, floor = params[18], params[19]
+    search, floor, goal_side = params[18], params[19], params[21]
     out = np.zeros((m, n))
     new_state = state.copy()
     best_cost = np.full(m, np.inf)
@@ -328,7 +365,13 @@ def predictive_kernel(q, lengths, p_d, v_d, B, u_perp, Kp, center, radius, known
         epsilon, d_safe = goal_margins(B, center[i, max(o, 0)], radius[i, max(o, 0)], o >= 0,
                                        params[0], params[1], floor * params[0])
         low, high = -a_max, a_max
-        if side == 1.0 and not stalled:   # "base": only towards the base's side of the path
+        beyond = False   # an obstacle near B on the base's side of B: pass on B's side
+        if o >= 0 and goal_side > 0.0:
+            gap = (np.hypot(B[0] - center[i, o, 0], B[1] - center[i, o, 1]) - radius[i, o])
+            offset = ((B[0] - center[i, o, 0]) * u_perp[0]
+                      + (B[1] - center[i, o, 1]) * u_perp[1])
+            beyond = gap < goal_side and offset < 0.0
+        if side == 1.0 and not stalled and not beyond:   # "base": the base's side only
             low = 0.0
         elif side == 2.0 and known[i, 0]:   # "away": away from the estimated centre
             offset = ((center[i, 0, 0] - B[0]) * u_perp[0]
