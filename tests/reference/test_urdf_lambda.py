@@ -1,8 +1,8 @@
-"""The operational-space inertia of URDF robots against Pinocchio loading the same file.
+r"""The operational-space inertia of URDF robots against Pinocchio loading the same file.
 
 armkit's Cartesian-inertia route (``cartesian_inertia(robot, task)``, compiled by
 ``CartesianFunctions``, evaluated by ``evaluate``) is compared at 20 seeded random
-configurations with Pinocchio's :math:`\\Lambda = (J M^{-1} J^T)^{-1}`, where M is
+configurations with Pinocchio's :math:`\Lambda = (J M^{-1} J^T)^{-1}`, where M is
 ``pin.crba`` and J the tip frame's Jacobian in ``LOCAL_WORLD_ALIGNED`` (linear, then angular
 velocity: armkit's 6-D ``pose`` task; its first three rows: the ``position`` task), and
 so are M, J and the mobility matrix J M⁻¹ Jᵀ on the way. The double pendulum has two

@@ -27,9 +27,10 @@ import sympy as sp
 
 from armkit.analysis.cartesian.inertia import CartesianInertia
 from armkit.analysis.cartesian.spatial import inertia_at
-from armkit.errors import MissingValueError
+from armkit.errors import MissingValueError, ModelError
 from armkit.numeric.arrays import frozen
 from armkit.numeric.evaluate import numeric_function
+from armkit.numeric.recursive import RecursiveDynamics
 
 RANK_TOL = 1e-9
 """Relative smallest singular value of J below which a configuration is singular."""
@@ -76,12 +77,38 @@ class CartesianFunctions:
             if missing:
                 raise MissingValueError(f"M(q) needs numeric values for {', '.join(missing)} "
                                         "(give them in [params])")
-            M = _pointwise(lambda x: inertia_at(robot, x), ci.robot.n)
+            M = _numeric_inertia(robot)
         else:
             M = numeric_function(ci.M, [q], params=params, what="M(q)")
         J = numeric_function(ci.J, [q], params=params, what="J(q)")
         p = numeric_function(ci.p, [q], params=params, what="p(q)")
         return CartesianFunctions(M, J, lambda x: p(x)[..., 0], ci.robot.n, ci.m)
+
+
+def _numeric_inertia(robot) -> Callable[[np.ndarray], np.ndarray]:
+    """``M(q)`` in numbers, batched: by the recursive route for a numeric chain.
+
+    A robot with a chain description (DH or URDF) and numeric parameters takes
+    :class:`armkit.numeric.recursive.RecursiveDynamics` (the links, in full double
+    precision, over the whole batch at once), plus the drive's reflected inertia
+    :math:`B_m`; any other robot the sum over its bodies at each configuration
+    (:func:`armkit.analysis.cartesian.spatial.inertia_at`).
+    """
+    try:
+        links = RecursiveDynamics.of(robot)
+    except ModelError:
+        return _pointwise(lambda x: inertia_at(robot, x), robot.n)
+    rotors = (numeric_function(robot.drive.reflected_inertia, [robot.q],
+                               params=dict(robot.params), what="B_m")
+              if robot.drive is not None else None)
+
+    def M(x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        value = links.M(x)
+        if rotors is not None:
+            value = value + rotors(x)
+        return 0.5 * (value + np.swapaxes(value, -1, -2))
+    return M
 
 
 def _pointwise(function: Callable[[np.ndarray], np.ndarray], n: int
