@@ -364,21 +364,40 @@ def _native_wrappers(kernels, sizes: tuple[int, ...], shape: tuple[int, ...]):
                 raise ValueError(f"expected an input of shape {(n, size)}, got {a.shape}")
         released(n, *[id(a) + at for a in inputs], id(out) + at)
 
-    # the one-state entry point, written out for this kernel's inputs (no loop, no
-    # unpacking: this is the low-latency path); the native code checks that each input is
-    # an exact 1-D float64 ndarray of its size with unit stride (else TypeError) and fills
-    # a fresh result of the matrix's shape
-    names = ", ".join(f"a{k}" for k in range(count))
-    source = (f"def one({names}):\n"
-              f"    out = empty(S)\n"
-              f"    if held({''.join(f'id(a{k}), ' for k in range(count))}id(out), T, D):\n"
-              f"        return out\n"
-              f"    raise TypeError('expected 1-D float64 arrays of the input sizes')\n")
-    scope = {"S": shape, "held": held, "empty": np.empty, "T": id(np.ndarray),
-             "D": id(_FLOAT)}
-    exec(compile(source, "<one-state kernel>", "exec"), scope)  # noqa: S102 - our own text
-    one = scope["one"]
+    # the one-state entry point, one closure per input count (no loop, no unpacking for
+    # the dynamics' one to three inputs: this is the low-latency path); the native code
+    # checks that each input is an exact 1-D float64 ndarray of its size with unit stride
+    # (else TypeError) and fills a fresh result of the matrix's shape
+    T, D, empty = id(np.ndarray), id(_FLOAT), np.empty
+    wrong = "expected 1-D float64 arrays of the input sizes"
 
+    def one1(a0):
+        out = empty(shape)
+        if held(id(a0), id(out), T, D):
+            return out
+        raise TypeError(wrong)
+
+    def one2(a0, a1):
+        out = empty(shape)
+        if held(id(a0), id(a1), id(out), T, D):
+            return out
+        raise TypeError(wrong)
+
+    def one3(a0, a1, a2):
+        out = empty(shape)
+        if held(id(a0), id(a1), id(a2), id(out), T, D):
+            return out
+        raise TypeError(wrong)
+
+    def one_of_many(*arrays):
+        if len(arrays) != count:
+            raise TypeError(f"expected {count} input arrays")
+        out = empty(shape)
+        if held(*[id(a) for a in arrays], id(out), T, D):
+            return out
+        raise TypeError(wrong)
+
+    one = {1: one1, 2: one2, 3: one3}.get(count, one_of_many)
     return batch, one
 
 
