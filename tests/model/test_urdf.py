@@ -76,10 +76,12 @@ def test_joint_types_axes_and_origins_give_one_route(tmp_path):
     rng = np.random.default_rng(3)
     Q, V, A = (rng.uniform(-2, 2, (20, 3)) for _ in range(3))
     M, c, g, u = eom.series.evaluate(Q, V, A)
-    recursive = RecursiveDynamics.of(robot)
-    for ours, theirs in ((M, recursive.M(Q)), (c, recursive.c(Q, V)), (g, recursive.g(Q)),
-                         (u, recursive.u(Q, V, A))):
-        np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12 * np.abs(theirs).max())
+    for backend in ("auto", "numpy"):  # the compiled kernels and the NumPy routine
+        recursive = RecursiveDynamics.of(robot, backend=backend)
+        assert recursive.compiled == (backend == "auto")
+        for ours, theirs in ((M, recursive.M(Q)), (c, recursive.c(Q, V)), (g, recursive.g(Q)),
+                             (u, recursive.u(Q, V, A))):
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12 * np.abs(theirs).max())
     assert eom.skew_check
 
 

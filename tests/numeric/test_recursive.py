@@ -58,3 +58,70 @@ def test_coefficients_keep_full_double_precision():
     tiny = (Fourier.constant(2, 1.0) + Fourier.wave(2, 1).scale(1e-14)).to_sympy(
         sp.symbols("q1 q2"))
     assert len(tiny.args) == 2  # a real 1e-14 term is kept, not cut at 1e-11
+
+
+def _builtin(name: str, tip: str):
+    from armkit.model.urdf import read_urdf, urdf_robot
+    from armkit.spec.builtin import BUILTIN_DIR
+
+    return urdf_robot(read_urdf(BUILTIN_DIR / "robots" / f"{name}.urdf", tip=tip))
+
+
+def _routes_agree(robot, Q, V, A):
+    """The compiled kernels against the NumPy routine: M, c, g, u; one state = batch row."""
+    fast = RecursiveDynamics.of(robot)
+    slow = RecursiveDynamics.of(robot, backend="numpy")
+    assert fast.compiled and not slow.compiled
+    results = {}
+    for name, ours, theirs in (("M", fast.M(Q), slow.M(Q)), ("c", fast.c(Q, V), slow.c(Q, V)),
+                               ("g", fast.g(Q), slow.g(Q)),
+                               ("u", fast.u(Q, V, A), slow.u(Q, V, A))):
+        scale = np.abs(theirs).max()
+        assert scale > 0 and np.abs(ours - theirs).max() <= 1e-12 * scale, name
+        results[name] = ours
+    M = results["M"]
+    assert np.array_equal(M, np.swapaxes(M, -1, -2))  # CRBA fills both triangles alike
+    assert np.linalg.eigvalsh(M).min() > 0
+    for k in (0, len(Q) - 1):  # one state: the same numbers as its row of the batch
+        np.testing.assert_array_equal(fast.M(Q[k]), M[k])
+        np.testing.assert_array_equal(fast.u(Q[k], V[k], A[k]), results["u"][k])
+        np.testing.assert_array_equal(fast.c(Q[k], V[k]), results["c"][k])
+        np.testing.assert_array_equal(fast.g(Q[k]), results["g"][k])
+    # leading batch axes and broadcasting, as for the NumPy routine
+    grid = Q[:6].reshape(2, 3, -1)
+    np.testing.assert_array_equal(fast.M(grid), M[:6].reshape(2, 3, *M.shape[1:]))
+    np.testing.assert_allclose(fast.u(grid, 0.0, 0.0), slow.g(grid), rtol=0,
+                               atol=1e-12 * np.abs(results["g"]).max())
+
+
+@pytest.mark.parametrize("name, tip", [("panda", "panda_hand"), ("ur5", "tool0")])
+def test_compiled_kernels_equal_the_numpy_routine(name, tip):
+    robot = _builtin(name, tip)
+    rng = np.random.default_rng(5)
+    Q, V, A = (rng.uniform(-np.pi, np.pi, (24, robot.n)) for _ in range(3))
+    _routes_agree(robot, Q, V, A)
+
+
+def test_compiled_kernels_with_a_prismatic_joint():
+    rng = np.random.default_rng(8)
+    Q, V, A = (rng.uniform(-2, 2, (24, 6)) for _ in range(3))
+    Q[:, 2] = rng.uniform(0.1, 0.9, 24)
+    _routes_agree(stanford(), Q, V, A)
+
+
+def test_large_batches_are_split_over_threads_with_the_same_numbers():
+    from armkit.numeric.compile import PARALLEL_MIN_BATCH
+
+    robot = _builtin("panda", "panda_hand")
+    fast = RecursiveDynamics.of(robot)
+    rng = np.random.default_rng(9)
+    Q, V, A = (rng.uniform(-np.pi, np.pi, (PARALLEL_MIN_BATCH + 3, 7)) for _ in range(3))
+    u, M = fast.u(Q, V, A), fast.M(Q)
+    np.testing.assert_array_equal(u[-5:], fast.u(Q[-5:], V[-5:], A[-5:]))
+    np.testing.assert_array_equal(M[-5:], fast.M(Q[-5:]))
+    np.testing.assert_array_equal(M[:5], fast.M(Q[:5]))
+
+
+def test_an_unknown_backend_is_refused():
+    with pytest.raises(ValueError, match="backend"):
+        _ = RecursiveDynamics.of(stanford(), backend="fortran").compiled  # type: ignore[arg-type]

@@ -109,11 +109,13 @@ def test_dynamics_agree_with_pinocchio(loaded):
     robot = loaded.robot
     Q, V, A = _states(robot.n)
     theirs = _pinocchio(loaded, Q, V, A)
-    recursive = RecursiveDynamics.of(robot)
-    _close(recursive.M(Q), theirs["M"], "M (recursive)")
-    _close(recursive.c(Q, V), theirs["c"], "c (recursive)")
-    _close(recursive.g(Q), theirs["g"], "g (recursive)")
-    _close(recursive.u(Q, V, A), theirs["u"], "u (recursive)")
+    for backend in ("auto", "numpy"):  # the compiled kernels and the NumPy routine
+        recursive = RecursiveDynamics.of(robot, backend=backend)
+        assert recursive.compiled == (backend == "auto")
+        _close(recursive.M(Q), theirs["M"], f"M (recursive, {backend})")
+        _close(recursive.c(Q, V), theirs["c"], f"c (recursive, {backend})")
+        _close(recursive.g(Q), theirs["g"], f"g (recursive, {backend})")
+        _close(recursive.u(Q, V, A), theirs["u"], f"u (recursive, {backend})")
     try:
         eom = derive_dynamics(robot)
     except ClosedFormTooLarge:

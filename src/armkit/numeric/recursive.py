@@ -18,11 +18,20 @@ So nothing is generated or compiled per model: ``u(q, dq, ddq)``, ``g(q)`` (zero
 velocity and acceleration), ``c(q, dq)`` (zero acceleration, no gravity) and ``M(q)``
 (column ``j``: unit acceleration of joint ``j``, no velocity, no gravity) are evaluated in
 full double precision from the same numbers as the symbolic model.
+
+With numba (the default backend ``"auto"``) the same algorithms run compiled, one
+kernel for every model (:mod:`armkit.numeric.recursive_kernel`: RNEA for u, c, g, the
+composite rigid body algorithm for M), compiled once per machine into numba's cache
+(``NUMBA_CACHE_DIR``); large batches are split over one thread per core. The NumPy
+routine here is the reference, and the route without numba (``backend="numpy"``).
 """
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Literal
 
 import numpy as np
 import sympy as sp
@@ -176,29 +185,108 @@ def _rnea(arrays: ChainArrays, q, dq, ddq, base) -> np.ndarray:
     return out
 
 
+_KERNELS: list = []
+
+
+def _kernels():
+    """``(rnea_batch, crba_batch)`` of :mod:`armkit.numeric.recursive_kernel`, or None."""
+    if not _KERNELS:
+        kernels = None
+        if importlib.util.find_spec("numba") is not None:
+            from armkit.numeric import recursive_kernel
+
+            kernels = (recursive_kernel.rnea_batch, recursive_kernel.crba_batch)
+        _KERNELS.append(kernels)
+    return _KERNELS[0]
+
+
+def _flat(x, shape: tuple, n: int) -> np.ndarray:
+    """``x`` broadcast to ``shape``, as a C-contiguous writable float64 (count, n) array."""
+    a = np.asarray(x, dtype=float)
+    if a.shape != shape:
+        a = np.broadcast_to(a, shape)
+    a = a.reshape(-1, n)
+    if not (a.flags.c_contiguous and a.flags.writeable):
+        a = np.array(a, order="C")
+    return a
+
+
+def _split(kernel, out: np.ndarray, *arrays) -> None:
+    """Run ``kernel(C, *rows, out rows)`` over the batch, on every core when it is large."""
+    from armkit.numeric.compile import PARALLEL_MIN_BATCH, _pool
+
+    C, *batched = arrays
+    count = out.shape[0]
+    if count < PARALLEL_MIN_BATCH:
+        kernel(*arrays, out)
+        return
+    pool, workers = _pool()
+    edges = np.linspace(0, count, workers + 1).astype(int)
+    jobs = [pool.submit(kernel, C, *(a[i:j] if isinstance(a, np.ndarray) else a
+                                     for a in batched), out[i:j])
+            for i, j in zip(edges[:-1], edges[1:], strict=True)]
+    for job in jobs:
+        job.result()
+
+
 @dataclass(frozen=True, eq=False)
 class RecursiveDynamics:
     """Batched M(q), c(q, dq), g(q) and u(q, dq, ddq) of a numeric chain by RNEA.
 
     Every function takes arrays with last axis n (leading batch axes) and returns
     ``batch + (n,)`` or ``batch + (n, n)``.
+
+    Attributes
+    ----------
+    arrays : ChainArrays
+    backend : {"auto", "numba", "numpy"}
+        ``"auto"``: the compiled kernels when numba is installed, else the NumPy routine;
+        ``"numpy"``: the NumPy routine (the reference).
     """
 
     arrays: ChainArrays
+    backend: Literal["auto", "numba", "numpy"] = "auto"
 
     @staticmethod
-    def of(robot) -> "RecursiveDynamics":
+    def of(robot, backend: Literal["auto", "numba", "numpy"] = "auto") -> "RecursiveDynamics":
         """Return the recursive dynamics of ``robot`` (see :meth:`ChainArrays.of`)."""
-        return RecursiveDynamics(ChainArrays.of(robot))
+        return RecursiveDynamics(ChainArrays.of(robot), backend)
 
     @property
     def n(self) -> int:
         """Number of joints."""
         return self.arrays.n
 
+    @cached_property
+    def compiled(self) -> bool:
+        """Whether the compiled kernels evaluate (numba installed, backend not ``"numpy"``)."""
+        if self.backend not in ("auto", "numba", "numpy"):
+            raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got "
+                             f"{self.backend!r}")
+        if self.backend == "numpy":
+            return False
+        if _kernels() is None:
+            if self.backend == "numba":
+                raise ModelError("backend 'numba' asked for, but numba is not installed")
+            return False
+        return True
+
+    @cached_property
+    def _constants(self) -> np.ndarray:
+        from armkit.numeric.recursive_kernel import pack
+
+        A = self.arrays
+        return pack(A.prismatic, A.origin_R, A.origin_p, A.axis, A.after_R, A.after_p,
+                    A.mass, A.com, A.inertia, A.gravity)
+
     def _run(self, q, dq, ddq, gravity: bool) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         shape = np.broadcast_shapes(q.shape, np.shape(dq), np.shape(ddq))
+        if self.compiled:
+            Q, V, A = (_flat(x, shape, self.n) for x in (q, dq, ddq))
+            out = np.empty(Q.shape)
+            _split(_kernels()[0], out, self._constants, Q, V, A, 1.0 if gravity else 0.0)
+            return out.reshape(shape)
         Q, V, A = (np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, self.n)
                    for x in (q, dq, ddq))
         base = self.arrays.gravity if gravity else np.zeros(3)
@@ -218,12 +306,19 @@ class RecursiveDynamics:
         return self._run(q, dq, np.zeros_like(np.asarray(q, dtype=float)), False)
 
     def M(self, q) -> np.ndarray:
-        """Inertia matrix (column j: the forces of a unit acceleration of joint j).
+        """Inertia matrix.
 
-        The forward pass runs once per column on the batch stacked ``n`` times.
+        Compiled: the composite rigid body algorithm (exactly symmetric). NumPy: column
+        j is the forces of a unit acceleration of joint j, the forward pass run once per
+        column on the batch stacked ``n`` times.
         """
         q = np.asarray(q, dtype=float)
         n = self.n
+        if self.compiled:
+            Q = _flat(q, q.shape, n)
+            out = np.empty((Q.shape[0], n, n))
+            _split(_kernels()[1], out, self._constants, Q)
+            return out.reshape(q.shape + (n,))
         flat = q.reshape(-1, n)
         count = flat.shape[0]
         stacked = np.tile(flat, (n, 1))
