@@ -186,6 +186,9 @@ def _rnea(arrays: ChainArrays, q, dq, ddq, base) -> np.ndarray:
 
 
 _KERNELS: list = []
+_PARALLEL_MIN_BATCH = 4096
+"""Batches at least this large are split over one thread per core (the kernels release
+the GIL), as in :mod:`armkit.numeric.compile`."""
 
 
 def _kernels():
@@ -193,9 +196,19 @@ def _kernels():
     if not _KERNELS:
         kernels = None
         if importlib.util.find_spec("numba") is not None:
-            from armkit.numeric import recursive_kernel
+            from armkit.numeric import recursive_kernel as k
 
-            kernels = (recursive_kernel.rnea_batch, recursive_kernel.crba_batch)
+            # compile (or load from numba's cache) the one signature every call uses, then
+            # stop compiling: other types raise TypeError at once (see RecursiveDynamics._one)
+            C = k.pack(np.zeros(1, bool), np.eye(3)[None], np.zeros((1, 3)),
+                       np.eye(3)[:1], np.eye(3)[None], np.zeros((1, 3)), np.ones(1),
+                       np.zeros((1, 3)), np.eye(3)[None], np.zeros(3))
+            zero = np.zeros((1, 1))
+            k.rnea_batch(C, zero, zero, zero, 1.0, np.empty((1, 1)))
+            k.crba_batch(C, zero, np.empty((1, 1, 1)))
+            k.rnea_batch.disable_compile()
+            k.crba_batch.disable_compile()
+            kernels = (k.rnea_batch, k.crba_batch)
         _KERNELS.append(kernels)
     return _KERNELS[0]
 
@@ -213,13 +226,13 @@ def _flat(x, shape: tuple, n: int) -> np.ndarray:
 
 def _split(kernel, out: np.ndarray, *arrays) -> None:
     """Run ``kernel(C, *rows, out rows)`` over the batch, on every core when it is large."""
-    from armkit.numeric.compile import PARALLEL_MIN_BATCH, _pool
-
-    C, *batched = arrays
     count = out.shape[0]
-    if count < PARALLEL_MIN_BATCH:
+    if count < _PARALLEL_MIN_BATCH:
         kernel(*arrays, out)
         return
+    from armkit.numeric.compile import _pool
+
+    C, *batched = arrays
     pool, workers = _pool()
     edges = np.linspace(0, count, workers + 1).astype(int)
     jobs = [pool.submit(kernel, C, *(a[i:j] if isinstance(a, np.ndarray) else a
@@ -279,7 +292,22 @@ class RecursiveDynamics:
         return pack(A.prismatic, A.origin_R, A.origin_p, A.axis, A.after_R, A.after_p,
                     A.mass, A.com, A.inertia, A.gravity)
 
+    @cached_property
+    def _shape(self) -> tuple[int]:
+        return (self.n,)
+
     def _run(self, q, dq, ddq, gravity: bool) -> np.ndarray:
+        shape = self._shape
+        if (type(q) is np.ndarray and q.shape == shape and type(dq) is np.ndarray
+                and dq.shape == shape and type(ddq) is np.ndarray and ddq.shape == shape
+                and self.compiled):  # one state: the kernel as it is
+            out = np.empty((1, shape[0]))
+            try:  # float64, C-contiguous and writable, or TypeError (no compiling)
+                _kernels()[0](self._constants, q[None], dq[None], ddq[None],
+                              1.0 if gravity else 0.0, out)
+                return out[0]
+            except TypeError:
+                pass
         q = np.asarray(q, dtype=float)
         shape = np.broadcast_shapes(q.shape, np.shape(dq), np.shape(ddq))
         if self.compiled:
@@ -298,12 +326,12 @@ class RecursiveDynamics:
 
     def g(self, q) -> np.ndarray:
         """Gravity terms."""
-        zero = np.zeros_like(np.asarray(q, dtype=float))
+        zero = np.zeros(np.shape(q))
         return self._run(q, zero, zero, True)
 
     def c(self, q, dq) -> np.ndarray:
         """Coriolis and centrifugal terms."""
-        return self._run(q, dq, np.zeros_like(np.asarray(q, dtype=float)), False)
+        return self._run(q, dq, np.zeros(np.shape(q)), False)
 
     def M(self, q) -> np.ndarray:
         """Inertia matrix.
@@ -312,8 +340,15 @@ class RecursiveDynamics:
         j is the forces of a unit acceleration of joint j, the forward pass run once per
         column on the batch stacked ``n`` times.
         """
-        q = np.asarray(q, dtype=float)
         n = self.n
+        if type(q) is np.ndarray and q.shape == self._shape and self.compiled:
+            out = np.empty((1, n, n))
+            try:  # one state, as in _run
+                _kernels()[1](self._constants, q[None], out)
+                return out[0]
+            except TypeError:
+                pass
+        q = np.asarray(q, dtype=float)
         if self.compiled:
             Q = _flat(q, q.shape, n)
             out = np.empty((Q.shape[0], n, n))

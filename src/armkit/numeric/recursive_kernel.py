@@ -67,11 +67,6 @@ def pack(prismatic, origin_R, origin_p, axis, after_R, after_p, mass, com, inert
     return C
 
 
-@numba.njit(cache=True)
-def _cross(a0, a1, a2, b0, b1, b2):  # pragma: no cover (compiled)
-    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-
-
 @numba.njit(cache=True, nogil=True)
 def _placements(C, Q, b, E, p):  # pragma: no cover (compiled)
     """Fill ``E`` (n, 3, 3) and ``p`` (n, 3) for the state in row ``b`` of ``Q``."""
@@ -110,32 +105,46 @@ def rnea_batch(C, Q, V, A, gravity, out):  # pragma: no cover (compiled)
         w0 = w1 = w2 = v0 = v1 = v2 = dw0 = dw1 = dw2 = 0.0
         dv0, dv1, dv2 = -g0, -g1, -g2
         for i in range(n):
+            e00, e01, e02 = E[i, 0, 0], E[i, 0, 1], E[i, 0, 2]
+            e10, e11, e12 = E[i, 1, 0], E[i, 1, 1], E[i, 1, 2]
+            e20, e21, e22 = E[i, 2, 0], E[i, 2, 1], E[i, 2, 2]
+            p0, p1, p2 = p[i, 0], p[i, 1], p[i, 2]
             # the parent's motion at this body's origin, in this body's axes (E^T (.))
-            x0, x1, x2 = _cross(w0, w1, w2, p[i, 0], p[i, 1], p[i, 2])
-            y0, y1, y2 = _cross(dw0, dw1, dw2, p[i, 0], p[i, 1], p[i, 2])
+            x0 = w1 * p2 - w2 * p1
+            x1 = w2 * p0 - w0 * p2
+            x2 = w0 * p1 - w1 * p0
+            y0 = dw1 * p2 - dw2 * p1
+            y1 = dw2 * p0 - dw0 * p2
+            y2 = dw0 * p1 - dw1 * p0
             x0, x1, x2 = v0 + x0, v1 + x1, v2 + x2
             y0, y1, y2 = dv0 + y0, dv1 + y1, dv2 + y2
-            a0 = E[i, 0, 0] * w0 + E[i, 1, 0] * w1 + E[i, 2, 0] * w2
-            a1 = E[i, 0, 1] * w0 + E[i, 1, 1] * w1 + E[i, 2, 1] * w2
-            a2 = E[i, 0, 2] * w0 + E[i, 1, 2] * w1 + E[i, 2, 2] * w2
-            c0 = E[i, 0, 0] * dw0 + E[i, 1, 0] * dw1 + E[i, 2, 0] * dw2
-            c1 = E[i, 0, 1] * dw0 + E[i, 1, 1] * dw1 + E[i, 2, 1] * dw2
-            c2 = E[i, 0, 2] * dw0 + E[i, 1, 2] * dw1 + E[i, 2, 2] * dw2
-            v0 = E[i, 0, 0] * x0 + E[i, 1, 0] * x1 + E[i, 2, 0] * x2
-            v1 = E[i, 0, 1] * x0 + E[i, 1, 1] * x1 + E[i, 2, 1] * x2
-            v2 = E[i, 0, 2] * x0 + E[i, 1, 2] * x1 + E[i, 2, 2] * x2
-            dv0 = E[i, 0, 0] * y0 + E[i, 1, 0] * y1 + E[i, 2, 0] * y2
-            dv1 = E[i, 0, 1] * y0 + E[i, 1, 1] * y1 + E[i, 2, 1] * y2
-            dv2 = E[i, 0, 2] * y0 + E[i, 1, 2] * y1 + E[i, 2, 2] * y2
+            a0 = e00 * w0 + e10 * w1 + e20 * w2
+            a1 = e01 * w0 + e11 * w1 + e21 * w2
+            a2 = e02 * w0 + e12 * w1 + e22 * w2
+            c0 = e00 * dw0 + e10 * dw1 + e20 * dw2
+            c1 = e01 * dw0 + e11 * dw1 + e21 * dw2
+            c2 = e02 * dw0 + e12 * dw1 + e22 * dw2
+            v0 = e00 * x0 + e10 * x1 + e20 * x2
+            v1 = e01 * x0 + e11 * x1 + e21 * x2
+            v2 = e02 * x0 + e12 * x1 + e22 * x2
+            dv0 = e00 * y0 + e10 * y1 + e20 * y2
+            dv1 = e01 * y0 + e11 * y1 + e21 * y2
+            dv2 = e02 * y0 + e12 * y1 + e22 * y2
             # the joint: v = X v_parent + S qd, a = X a_parent + S qdd + v x S qd
             s0, s1, s2 = C[i, _SW], C[i, _SW + 1], C[i, _SW + 2]
             t0, t1, t2 = C[i, _SV], C[i, _SV + 1], C[i, _SV + 2]
             qd, qdd = V[b, i], A[b, i]
             w0, w1, w2 = a0 + s0 * qd, a1 + s1 * qd, a2 + s2 * qd
             v0, v1, v2 = v0 + t0 * qd, v1 + t1 * qd, v2 + t2 * qd
-            e0, e1, e2 = _cross(w0, w1, w2, s0, s1, s2)
-            k0, k1, k2 = _cross(w0, w1, w2, t0, t1, t2)
-            l0, l1, l2 = _cross(v0, v1, v2, s0, s1, s2)
+            e0 = w1 * s2 - w2 * s1
+            e1 = w2 * s0 - w0 * s2
+            e2 = w0 * s1 - w1 * s0
+            k0 = w1 * t2 - w2 * t1
+            k1 = w2 * t0 - w0 * t2
+            k2 = w0 * t1 - w1 * t0
+            l0 = v1 * s2 - v2 * s1
+            l1 = v2 * s0 - v0 * s2
+            l2 = v0 * s1 - v1 * s0
             dw0 = c0 + s0 * qdd + e0 * qd
             dw1 = c1 + s1 * qdd + e1 * qd
             dw2 = c2 + s2 * qdd + e2 * qd
@@ -144,38 +153,60 @@ def rnea_batch(C, Q, V, A, gravity, out):  # pragma: no cover (compiled)
             dv2 = dv2 + t2 * qdd + (k2 + l2) * qd
             # f = I a + v x* (I v), I x = (J x_w + h x x_v, m x_v - h x x_w)
             m, h0, h1, h2 = C[i, _M], C[i, _H], C[i, _H + 1], C[i, _H + 2]
-            j = _J
-            x0, x1, x2 = _cross(h0, h1, h2, v0, v1, v2)
-            y0, y1, y2 = _cross(h0, h1, h2, w0, w1, w2)
-            an0 = C[i, j] * w0 + C[i, j + 1] * w1 + C[i, j + 2] * w2 + x0
-            an1 = C[i, j + 3] * w0 + C[i, j + 4] * w1 + C[i, j + 5] * w2 + x1
-            an2 = C[i, j + 6] * w0 + C[i, j + 7] * w1 + C[i, j + 8] * w2 + x2
+            j00, j01, j02 = C[i, _J], C[i, _J + 1], C[i, _J + 2]
+            j10, j11, j12 = C[i, _J + 3], C[i, _J + 4], C[i, _J + 5]
+            j20, j21, j22 = C[i, _J + 6], C[i, _J + 7], C[i, _J + 8]
+            x0 = h1 * v2 - h2 * v1
+            x1 = h2 * v0 - h0 * v2
+            x2 = h0 * v1 - h1 * v0
+            y0 = h1 * w2 - h2 * w1
+            y1 = h2 * w0 - h0 * w2
+            y2 = h0 * w1 - h1 * w0
+            an0 = j00 * w0 + j01 * w1 + j02 * w2 + x0
+            an1 = j10 * w0 + j11 * w1 + j12 * w2 + x1
+            an2 = j20 * w0 + j21 * w1 + j22 * w2 + x2
             af0, af1, af2 = m * v0 - y0, m * v1 - y1, m * v2 - y2
-            x0, x1, x2 = _cross(h0, h1, h2, dv0, dv1, dv2)
-            y0, y1, y2 = _cross(h0, h1, h2, dw0, dw1, dw2)
-            n0 = C[i, j] * dw0 + C[i, j + 1] * dw1 + C[i, j + 2] * dw2 + x0
-            n1 = C[i, j + 3] * dw0 + C[i, j + 4] * dw1 + C[i, j + 5] * dw2 + x1
-            n2 = C[i, j + 6] * dw0 + C[i, j + 7] * dw1 + C[i, j + 8] * dw2 + x2
+            x0 = h1 * dv2 - h2 * dv1
+            x1 = h2 * dv0 - h0 * dv2
+            x2 = h0 * dv1 - h1 * dv0
+            y0 = h1 * dw2 - h2 * dw1
+            y1 = h2 * dw0 - h0 * dw2
+            y2 = h0 * dw1 - h1 * dw0
+            n0 = j00 * dw0 + j01 * dw1 + j02 * dw2 + x0
+            n1 = j10 * dw0 + j11 * dw1 + j12 * dw2 + x1
+            n2 = j20 * dw0 + j21 * dw1 + j22 * dw2 + x2
             f0, f1, f2 = m * dv0 - y0, m * dv1 - y1, m * dv2 - y2
-            x0, x1, x2 = _cross(w0, w1, w2, an0, an1, an2)
-            y0, y1, y2 = _cross(v0, v1, v2, af0, af1, af2)
+            x0 = w1 * an2 - w2 * an1
+            x1 = w2 * an0 - w0 * an2
+            x2 = w0 * an1 - w1 * an0
+            y0 = v1 * af2 - v2 * af1
+            y1 = v2 * af0 - v0 * af2
+            y2 = v0 * af1 - v1 * af0
             F[i, 0], F[i, 1], F[i, 2] = n0 + x0 + y0, n1 + x1 + y1, n2 + x2 + y2
-            x0, x1, x2 = _cross(w0, w1, w2, af0, af1, af2)
+            x0 = w1 * af2 - w2 * af1
+            x1 = w2 * af0 - w0 * af2
+            x2 = w0 * af1 - w1 * af0
             F[i, 3], F[i, 4], F[i, 5] = f0 + x0, f1 + x1, f2 + x2
         # backward: each body's force plus its children's, projected on the joint
         n0 = n1 = n2 = f0 = f1 = f2 = 0.0
         for i in range(n - 1, -1, -1):
+            e00, e01, e02 = E[i, 0, 0], E[i, 0, 1], E[i, 0, 2]
+            e10, e11, e12 = E[i, 1, 0], E[i, 1, 1], E[i, 1, 2]
+            e20, e21, e22 = E[i, 2, 0], E[i, 2, 1], E[i, 2, 2]
+            p0, p1, p2 = p[i, 0], p[i, 1], p[i, 2]
             n0, n1, n2 = F[i, 0] + n0, F[i, 1] + n1, F[i, 2] + n2
             f0, f1, f2 = F[i, 3] + f0, F[i, 4] + f1, F[i, 5] + f2
             out[b, i] = (C[i, _SW] * n0 + C[i, _SW + 1] * n1 + C[i, _SW + 2] * n2
                          + C[i, _SV] * f0 + C[i, _SV + 1] * f1 + C[i, _SV + 2] * f2)
-            x0 = E[i, 0, 0] * f0 + E[i, 0, 1] * f1 + E[i, 0, 2] * f2
-            x1 = E[i, 1, 0] * f0 + E[i, 1, 1] * f1 + E[i, 1, 2] * f2
-            x2 = E[i, 2, 0] * f0 + E[i, 2, 1] * f1 + E[i, 2, 2] * f2
-            y0, y1, y2 = _cross(p[i, 0], p[i, 1], p[i, 2], x0, x1, x2)
-            a0 = E[i, 0, 0] * n0 + E[i, 0, 1] * n1 + E[i, 0, 2] * n2 + y0
-            a1 = E[i, 1, 0] * n0 + E[i, 1, 1] * n1 + E[i, 1, 2] * n2 + y1
-            a2 = E[i, 2, 0] * n0 + E[i, 2, 1] * n1 + E[i, 2, 2] * n2 + y2
+            x0 = e00 * f0 + e01 * f1 + e02 * f2
+            x1 = e10 * f0 + e11 * f1 + e12 * f2
+            x2 = e20 * f0 + e21 * f1 + e22 * f2
+            y0 = p1 * x2 - p2 * x1
+            y1 = p2 * x0 - p0 * x2
+            y2 = p0 * x1 - p1 * x0
+            a0 = e00 * n0 + e01 * n1 + e02 * n2 + y0
+            a1 = e10 * n0 + e11 * n1 + e12 * n2 + y1
+            a2 = e20 * n0 + e21 * n1 + e22 * n2 + y2
             n0, n1, n2, f0, f1, f2 = a0, a1, a2, x0, x1, x2
 
 
@@ -220,21 +251,31 @@ def crba_batch(C, Q, out):  # pragma: no cover (compiled)
             s0, s1, s2 = C[i, _SW], C[i, _SW + 1], C[i, _SW + 2]
             t0, t1, t2 = C[i, _SV], C[i, _SV + 1], C[i, _SV + 2]
             m = mass[i]
-            x0, x1, x2 = _cross(h[i, 0], h[i, 1], h[i, 2], t0, t1, t2)
-            y0, y1, y2 = _cross(h[i, 0], h[i, 1], h[i, 2], s0, s1, s2)
+            x0 = h[i, 1] * t2 - h[i, 2] * t1
+            x1 = h[i, 2] * t0 - h[i, 0] * t2
+            x2 = h[i, 0] * t1 - h[i, 1] * t0
+            y0 = h[i, 1] * s2 - h[i, 2] * s1
+            y1 = h[i, 2] * s0 - h[i, 0] * s2
+            y2 = h[i, 0] * s1 - h[i, 1] * s0
             n0 = J[i, 0, 0] * s0 + J[i, 0, 1] * s1 + J[i, 0, 2] * s2 + x0
             n1 = J[i, 1, 0] * s0 + J[i, 1, 1] * s1 + J[i, 1, 2] * s2 + x1
             n2 = J[i, 2, 0] * s0 + J[i, 2, 1] * s1 + J[i, 2, 2] * s2 + x2
             f0, f1, f2 = m * t0 - y0, m * t1 - y1, m * t2 - y2
             out[b, i, i] = s0 * n0 + s1 * n1 + s2 * n2 + t0 * f0 + t1 * f1 + t2 * f2
             for j in range(i, 0, -1):  # carry the force to the base, one joint at a time
-                x0 = E[j, 0, 0] * f0 + E[j, 0, 1] * f1 + E[j, 0, 2] * f2
-                x1 = E[j, 1, 0] * f0 + E[j, 1, 1] * f1 + E[j, 1, 2] * f2
-                x2 = E[j, 2, 0] * f0 + E[j, 2, 1] * f1 + E[j, 2, 2] * f2
-                y0, y1, y2 = _cross(p[j, 0], p[j, 1], p[j, 2], x0, x1, x2)
-                a0 = E[j, 0, 0] * n0 + E[j, 0, 1] * n1 + E[j, 0, 2] * n2 + y0
-                a1 = E[j, 1, 0] * n0 + E[j, 1, 1] * n1 + E[j, 1, 2] * n2 + y1
-                a2 = E[j, 2, 0] * n0 + E[j, 2, 1] * n1 + E[j, 2, 2] * n2 + y2
+                e00, e01, e02 = E[j, 0, 0], E[j, 0, 1], E[j, 0, 2]
+                e10, e11, e12 = E[j, 1, 0], E[j, 1, 1], E[j, 1, 2]
+                e20, e21, e22 = E[j, 2, 0], E[j, 2, 1], E[j, 2, 2]
+                p0, p1, p2 = p[j, 0], p[j, 1], p[j, 2]
+                x0 = e00 * f0 + e01 * f1 + e02 * f2
+                x1 = e10 * f0 + e11 * f1 + e12 * f2
+                x2 = e20 * f0 + e21 * f1 + e22 * f2
+                y0 = p1 * x2 - p2 * x1
+                y1 = p2 * x0 - p0 * x2
+                y2 = p0 * x1 - p1 * x0
+                a0 = e00 * n0 + e01 * n1 + e02 * n2 + y0
+                a1 = e10 * n0 + e11 * n1 + e12 * n2 + y1
+                a2 = e20 * n0 + e21 * n1 + e22 * n2 + y2
                 n0, n1, n2, f0, f1, f2 = a0, a1, a2, x0, x1, x2
                 k = j - 1
                 value = (C[k, _SW] * n0 + C[k, _SW + 1] * n1 + C[k, _SW + 2] * n2
