@@ -125,3 +125,23 @@ def test_large_batches_are_split_over_threads_with_the_same_numbers():
 def test_an_unknown_backend_is_refused():
     with pytest.raises(ValueError, match="backend"):
         _ = RecursiveDynamics.of(stanford(), backend="fortran").compiled  # type: ignore[arg-type]
+
+
+def test_one_state_of_other_types_takes_the_general_path():
+    fast = RecursiveDynamics.of(_builtin("panda", "panda_hand"))
+    rng = np.random.default_rng(4)
+    wide = rng.uniform(-2, 2, (3, 14))
+    q, dq, ddq = (np.ascontiguousarray(row[::2]) for row in wide)
+    u, M = fast.u(q, dq, ddq), fast.M(q)
+    strided = [row[::2] for row in wide]  # not contiguous
+    np.testing.assert_array_equal(fast.u(*strided), u)
+    np.testing.assert_array_equal(fast.M(strided[0]), M)
+    np.testing.assert_array_equal(fast.u(q.tolist(), dq.tolist(), ddq.tolist()), u)
+    frozen = q.copy()
+    frozen.flags.writeable = False
+    np.testing.assert_array_equal(fast.M(frozen), M)
+    np.testing.assert_array_equal(fast.g(np.zeros(7, dtype=int)), fast.g(np.zeros(7)))
+    with pytest.raises(ValueError):
+        fast.u(q[:6], dq[:6], ddq[:6])
+    with pytest.raises(ValueError):
+        fast.M(q[:6])

@@ -4,8 +4,10 @@
   (:func:`armkit.numeric.evaluate.compile_dynamics`: Fourier sums, CSE, numba) against a
   Python loop over ``pin.crba`` / ``pin.rnea`` and ``pin.rneaInParallel`` on every core;
 * Panda (``robots/panda.urdf``, 7 DOF, fingers locked): its closed form is over budget, so
-  armkit's recursive Newton–Euler route (:mod:`armkit.numeric.recursive`, NumPy vectorized
-  over the batch) against the same anchors.
+  armkit's recursive route (:mod:`armkit.numeric.recursive`: compiled RNEA for u and the
+  composite rigid body algorithm for M, one numba kernel for every chain) against the same
+  anchors, and against the NumPy routine it replaces (vectorized over the batch), timed in
+  the same run.
 
 Both sides are checked to agree before they are timed; every anchor runs in the same
 process and run.
@@ -134,7 +136,7 @@ def ur5(quick: bool) -> list[dict]:
 
 
 def panda(quick: bool) -> list[dict]:
-    """Time the Panda's recursive Newton–Euler route beside Pinocchio."""
+    """Time the Panda's recursive route beside Pinocchio and beside the NumPy routine."""
     from armkit.model.urdf import read_urdf, urdf_robot
     from armkit.numeric.recursive import RecursiveDynamics
 
@@ -143,12 +145,45 @@ def panda(quick: bool) -> list[dict]:
     recursive = RecursiveDynamics.of(urdf_robot(chain))
     batch = 2_000 if quick else 10_000
     Q, V, A = _states(batch, 7)
-    calls = 100 if quick else 500
+    start, cpu = time.perf_counter(), time.process_time()
+    recursive.M(Q[:2]), recursive.u(Q[:2], V[:2], A[:2])  # compile (or load numba's cache)
+    if recursive.compiled:
+        route = "recursive, compiled (RNEA; CRBA for M)"
+        setup = (f"kernels compiled/loaded in {time.perf_counter() - start:.2f} s "
+                 f"({time.process_time() - cpu:.2f} s CPU), once for every chain")
+    else:
+        route, setup = "recursive Newton-Euler, NumPy over the batch", "numba is not installed"
+    calls = 2_000 if quick else 20_000
     ours = _ours(recursive.M, recursive.u, Q, V, A, calls)
     theirs = _anchors(_pinocchio_model(path, chain.locked), Q, V, A, calls) if _has_pin() \
         else None
-    return _rows("Panda (URDF)", "recursive Newton-Euler, NumPy over the batch", ours, theirs,
-                 batch, "nothing compiled per model")
+    rows = _rows("Panda (URDF)", route, ours, theirs, batch, setup)
+    if recursive.compiled:
+        rows += _before(recursive, ours, Q, V, A, batch, 20 if quick else 100)
+    return rows
+
+
+def _before(recursive, ours: dict, Q, V, A, batch: int, calls: int) -> list[dict]:
+    """Return the rows against the NumPy routine (the route before the kernels)."""
+    from armkit.numeric.recursive import RecursiveDynamics
+
+    numpy_route = RecursiveDynamics(recursive.arrays, "numpy")
+    before = _ours(numpy_route.M, numpy_route.u, Q, V, A, calls)
+    for key in ("M0", "u0"):
+        scale = max(1.0, float(np.abs(before[key]).max()))
+        if not np.abs(ours[key] - before[key]).max() <= 1e-12 * scale:
+            raise AssertionError(f"Panda: {key} differs from the NumPy routine's")
+    label, anchor = "Panda (URDF)", "the NumPy recursive routine (before)"
+    return [
+        row(f"batched M(q), {label}, {batch} states", anchor, ours["M"], before["M"],
+            f"NumPy: {len(Q) / before['M'] / 1e6:.3g} M states/s"),
+        row(f"batched inverse dynamics, {label}, {batch} states", anchor, ours["u"],
+            before["u"], f"NumPy: {len(Q) / before['u'] / 1e6:.3g} M states/s"),
+        row(f"per-call latency M(q), {label}", anchor, ours["single_M"], before["single_M"],
+            f"NumPy {before['single_M'] * 1e6:.3g} us"),
+        row(f"per-call latency inverse dynamics, {label}", anchor, ours["single_u"],
+            before["single_u"], f"NumPy {before['single_u'] * 1e6:.3g} us"),
+    ]
 
 
 def _has_pin() -> bool:

@@ -192,7 +192,7 @@ the GIL), as in :mod:`armkit.numeric.compile`."""
 
 
 def _kernels():
-    """``(rnea_batch, crba_batch)`` of :mod:`armkit.numeric.recursive_kernel`, or None."""
+    """``(rnea_batch, crba_batch, rnea_one, crba_one)`` of the kernels, or None (no numba)."""
     if not _KERNELS:
         kernels = None
         if importlib.util.find_spec("numba") is not None:
@@ -206,9 +206,11 @@ def _kernels():
             zero = np.zeros((1, 1))
             k.rnea_batch(C, zero, zero, zero, 1.0, np.empty((1, 1)))
             k.crba_batch(C, zero, np.empty((1, 1, 1)))
-            k.rnea_batch.disable_compile()
-            k.crba_batch.disable_compile()
-            kernels = (k.rnea_batch, k.crba_batch)
+            k.rnea_one(C, zero[0], zero[0], zero[0], 1.0)
+            k.crba_one(C, zero[0])
+            kernels = (k.rnea_batch, k.crba_batch, k.rnea_one, k.crba_one)
+            for kernel in kernels:
+                kernel.disable_compile()
         _KERNELS.append(kernels)
     return _KERNELS[0]
 
@@ -293,20 +295,21 @@ class RecursiveDynamics:
                     A.mass, A.com, A.inertia, A.gravity)
 
     @cached_property
-    def _shape(self) -> tuple[int]:
-        return (self.n,)
+    def _one(self):
+        """``(rnea_one, crba_one, constants)``, or None: the one-state kernels.
+
+        They take exactly 1-D, C-contiguous, writable float64 arrays and raise TypeError
+        at once for anything else (they no longer compile), ValueError for a wrong length;
+        the general path then takes the call.
+        """
+        return (*_kernels()[2:], self._constants) if self.compiled else None
 
     def _run(self, q, dq, ddq, gravity: bool) -> np.ndarray:
-        shape = self._shape
-        if (type(q) is np.ndarray and q.shape == shape and type(dq) is np.ndarray
-                and dq.shape == shape and type(ddq) is np.ndarray and ddq.shape == shape
-                and self.compiled):  # one state: the kernel as it is
-            out = np.empty((1, shape[0]))
-            try:  # float64, C-contiguous and writable, or TypeError (no compiling)
-                _kernels()[0](self._constants, q[None], dq[None], ddq[None],
-                              1.0 if gravity else 0.0, out)
-                return out[0]
-            except TypeError:
+        one = self._one
+        if one is not None:
+            try:
+                return one[0](one[2], q, dq, ddq, 1.0 if gravity else 0.0)
+            except (TypeError, ValueError):
                 pass
         q = np.asarray(q, dtype=float)
         shape = np.broadcast_shapes(q.shape, np.shape(dq), np.shape(ddq))
@@ -340,14 +343,13 @@ class RecursiveDynamics:
         j is the forces of a unit acceleration of joint j, the forward pass run once per
         column on the batch stacked ``n`` times.
         """
-        n = self.n
-        if type(q) is np.ndarray and q.shape == self._shape and self.compiled:
-            out = np.empty((1, n, n))
+        one = self._one
+        if one is not None:
             try:  # one state, as in _run
-                _kernels()[1](self._constants, q[None], out)
-                return out[0]
-            except TypeError:
+                return one[1](one[2], q)
+            except (TypeError, ValueError):
                 pass
+        n = self.n
         q = np.asarray(q, dtype=float)
         if self.compiled:
             Q = _flat(q, q.shape, n)

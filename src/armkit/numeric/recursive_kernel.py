@@ -282,3 +282,25 @@ def crba_batch(C, Q, out):  # pragma: no cover (compiled)
                          + C[k, _SV] * f0 + C[k, _SV + 1] * f1 + C[k, _SV + 2] * f2)
                 out[b, i, k] = value
                 out[b, k, i] = value
+
+
+@numba.njit(cache=True, nogil=True)
+def rnea_one(C, q, dq, ddq, gravity):  # pragma: no cover (compiled)
+    """One state: ``q, dq, ddq`` of shape (n,); returns the joint forces (n,)."""
+    n = C.shape[0]
+    if q.shape[0] != n or dq.shape[0] != n or ddq.shape[0] != n:
+        raise ValueError("a state of the wrong length")
+    out = np.empty((1, n))
+    rnea_batch(C, q.reshape((1, n)), dq.reshape((1, n)), ddq.reshape((1, n)), gravity, out)
+    return out[0]
+
+
+@numba.njit(cache=True, nogil=True)
+def crba_one(C, q):  # pragma: no cover (compiled)
+    """One state: ``q`` of shape (n,); returns the inertia matrix (n, n)."""
+    n = C.shape[0]
+    if q.shape[0] != n:
+        raise ValueError("a state of the wrong length")
+    out = np.empty((1, n, n))
+    crba_batch(C, q.reshape((1, n)), out)
+    return out[0]
