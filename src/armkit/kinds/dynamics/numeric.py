@@ -3,7 +3,8 @@
 A 7-DOF arm with offsets and full inertia tensors (the Panda) has tens of thousands of
 trigonometric terms in M alone: no reader can use that closed form and deriving the
 Christoffel symbols from it takes minutes. Such models are evaluated by the recursive
-Newton–Euler algorithm (:mod:`armkit.numeric.recursive`) at the ``[evaluate]`` state
+Newton–Euler algorithm (:mod:`armkit.numeric.recursive`, its NumPy routine: one state
+does not pay for numba) at the ``[evaluate]`` state
 (``q = dq = ddq = 0`` when none is given), in full double precision; the results keep the
 names of the numeric results of the kind (``M_value``, ``c_value``, ``g_value``,
 ``u_value``, and ``J_value``, the tip's geometric Jacobian).
@@ -31,7 +32,9 @@ def solve_numeric(inputs: DynamicsInputs, context: SolveContext, reason: str) ->
     q = state.get("q", np.zeros(n))
     dq = state.get("dq", np.zeros(n))
     ddq = state.get("ddq", np.zeros(n))
-    recursive = RecursiveDynamics.of(robot)
+    # one state: the NumPy routine takes milliseconds, where the compiled kernels would
+    # cost importing numba and loading them (about 1 s; their first compile about 7 s)
+    recursive = RecursiveDynamics.of(robot, backend="numpy")
     M = recursive.M(q)
     M = 0.5 * (M + M.T)
     c, g, u = recursive.c(q, dq), recursive.g(q), recursive.u(q, dq, ddq)
