@@ -68,7 +68,7 @@ def _builtin(name: str, tip: str):
 
 
 def _routes_agree(robot, Q, V, A):
-    """The compiled kernels against the NumPy routine: M, c, g, u; one state = batch row."""
+    """Check the compiled kernels against the NumPy routine (M, c, g, u; one state = a row)."""
     fast = RecursiveDynamics.of(robot)
     slow = RecursiveDynamics.of(robot, backend="numpy")
     assert fast.compiled and not slow.compiled
