@@ -145,3 +145,19 @@ def test_one_state_of_other_types_takes_the_general_path():
         fast.u(q[:6], dq[:6], ddq[:6])
     with pytest.raises(ValueError):
         fast.M(q[:6])
+
+
+def test_without_numba_the_numpy_routine_evaluates(monkeypatch):
+    from armkit.errors import ModelError
+    from armkit.numeric import recursive
+
+    robot = stanford()
+    rng = np.random.default_rng(6)
+    Q = rng.uniform(0.1, 0.9, (5, 6))
+    expected = RecursiveDynamics.of(robot, backend="numpy").M(Q)
+    monkeypatch.setattr(recursive, "_KERNELS", [None])  # as if numba were not installed
+    fallback = RecursiveDynamics.of(robot)
+    assert not fallback.compiled
+    np.testing.assert_array_equal(fallback.M(Q), expected)
+    with pytest.raises(ModelError, match="numba is not installed"):
+        _ = RecursiveDynamics.of(robot, backend="numba").compiled
