@@ -18,11 +18,20 @@ So nothing is generated or compiled per model: ``u(q, dq, ddq)``, ``g(q)`` (zero
 velocity and acceleration), ``c(q, dq)`` (zero acceleration, no gravity) and ``M(q)``
 (column ``j``: unit acceleration of joint ``j``, no velocity, no gravity) are evaluated in
 full double precision from the same numbers as the symbolic model.
+
+With numba (the default backend ``"auto"``) the same algorithms run compiled, one
+kernel for every model (:mod:`armkit.numeric.recursive_kernel`: RNEA for u, c, g, the
+composite rigid body algorithm for M), compiled once per machine into numba's cache
+(``NUMBA_CACHE_DIR``); large batches are split over one thread per core. The NumPy
+routine here is the reference, and the route without numba (``backend="numpy"``).
 """
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Literal
 
 import numpy as np
 import sympy as sp
@@ -176,29 +185,139 @@ def _rnea(arrays: ChainArrays, q, dq, ddq, base) -> np.ndarray:
     return out
 
 
+_KERNELS: list = []
+_PARALLEL_MIN_BATCH = 4096
+"""Batches at least this large are split over one thread per core (the kernels release
+the GIL), as in :mod:`armkit.numeric.compile`."""
+
+
+def _kernels():
+    """``(rnea_batch, crba_batch, rnea_one, crba_one)`` of the kernels, or None (no numba)."""
+    if not _KERNELS:
+        kernels = None
+        if importlib.util.find_spec("numba") is not None:
+            from armkit.numeric import recursive_kernel as k
+
+            # compile (or load from numba's cache) the one signature every call uses, then
+            # stop compiling: other types raise TypeError at once (see RecursiveDynamics._one)
+            C = k.pack(np.zeros(1, bool), np.eye(3)[None], np.zeros((1, 3)),
+                       np.eye(3)[:1], np.eye(3)[None], np.zeros((1, 3)), np.ones(1),
+                       np.zeros((1, 3)), np.eye(3)[None], np.zeros(3))
+            zero = np.zeros((1, 1))
+            k.rnea_batch(C, zero, zero, zero, 1.0, np.empty((1, 1)))
+            k.crba_batch(C, zero, np.empty((1, 1, 1)))
+            k.rnea_one(C, zero[0], zero[0], zero[0], 1.0)
+            k.crba_one(C, zero[0])
+            kernels = (k.rnea_batch, k.crba_batch, k.rnea_one, k.crba_one)
+            for kernel in kernels:
+                kernel.disable_compile()
+        _KERNELS.append(kernels)
+    return _KERNELS[0]
+
+
+def _flat(x, shape: tuple, n: int) -> np.ndarray:
+    """``x`` broadcast to ``shape``, as a C-contiguous writable float64 (count, n) array."""
+    a = np.asarray(x, dtype=float)
+    if a.shape != shape:
+        a = np.broadcast_to(a, shape)
+    a = a.reshape(-1, n)
+    if not (a.flags.c_contiguous and a.flags.writeable):
+        a = np.array(a, order="C")
+    return a
+
+
+def _split(kernel, out: np.ndarray, *arrays) -> None:
+    """Run ``kernel(C, *rows, out rows)`` over the batch, on every core when it is large."""
+    count = out.shape[0]
+    if count < _PARALLEL_MIN_BATCH:
+        kernel(*arrays, out)
+        return
+    from armkit.numeric.compile import _pool
+
+    C, *batched = arrays
+    pool, workers = _pool()
+    edges = np.linspace(0, count, workers + 1).astype(int)
+    jobs = [pool.submit(kernel, C, *(a[i:j] if isinstance(a, np.ndarray) else a
+                                     for a in batched), out[i:j])
+            for i, j in zip(edges[:-1], edges[1:], strict=True)]
+    for job in jobs:
+        job.result()
+
+
 @dataclass(frozen=True, eq=False)
 class RecursiveDynamics:
     """Batched M(q), c(q, dq), g(q) and u(q, dq, ddq) of a numeric chain by RNEA.
 
     Every function takes arrays with last axis n (leading batch axes) and returns
     ``batch + (n,)`` or ``batch + (n, n)``.
+
+    Attributes
+    ----------
+    arrays : ChainArrays
+    backend : {"auto", "numba", "numpy"}
+        ``"auto"``: the compiled kernels when numba is installed, else the NumPy routine;
+        ``"numpy"``: the NumPy routine (the reference).
     """
 
     arrays: ChainArrays
+    backend: Literal["auto", "numba", "numpy"] = "auto"
 
     @staticmethod
-    def of(robot) -> "RecursiveDynamics":
+    def of(robot, backend: Literal["auto", "numba", "numpy"] = "auto") -> "RecursiveDynamics":
         """Return the recursive dynamics of ``robot`` (see :meth:`ChainArrays.of`)."""
-        return RecursiveDynamics(ChainArrays.of(robot))
+        return RecursiveDynamics(ChainArrays.of(robot), backend)
 
     @property
     def n(self) -> int:
         """Number of joints."""
         return self.arrays.n
 
+    @cached_property
+    def compiled(self) -> bool:
+        """Whether the compiled kernels evaluate (numba installed, backend not ``"numpy"``)."""
+        if self.backend not in ("auto", "numba", "numpy"):
+            raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got "
+                             f"{self.backend!r}")
+        if self.backend == "numpy":
+            return False
+        if _kernels() is None:
+            if self.backend == "numba":
+                raise ModelError("backend 'numba' asked for, but numba is not installed")
+            return False
+        return True
+
+    @cached_property
+    def _constants(self) -> np.ndarray:
+        from armkit.numeric.recursive_kernel import pack
+
+        A = self.arrays
+        return pack(A.prismatic, A.origin_R, A.origin_p, A.axis, A.after_R, A.after_p,
+                    A.mass, A.com, A.inertia, A.gravity)
+
+    @cached_property
+    def _one(self):
+        """``(rnea_one, crba_one, constants)``, or None: the one-state kernels.
+
+        They take exactly 1-D, C-contiguous, writable float64 arrays and raise TypeError
+        at once for anything else (they no longer compile), ValueError for a wrong length;
+        the general path then takes the call.
+        """
+        return (*_kernels()[2:], self._constants) if self.compiled else None
+
     def _run(self, q, dq, ddq, gravity: bool) -> np.ndarray:
+        one = self._one
+        if one is not None:
+            try:
+                return one[0](one[2], q, dq, ddq, 1.0 if gravity else 0.0)
+            except (TypeError, ValueError):
+                pass
         q = np.asarray(q, dtype=float)
         shape = np.broadcast_shapes(q.shape, np.shape(dq), np.shape(ddq))
+        if self.compiled:
+            Q, V, A = (_flat(x, shape, self.n) for x in (q, dq, ddq))
+            out = np.empty(Q.shape)
+            _split(_kernels()[0], out, self._constants, Q, V, A, 1.0 if gravity else 0.0)
+            return out.reshape(shape)
         Q, V, A = (np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, self.n)
                    for x in (q, dq, ddq))
         base = self.arrays.gravity if gravity else np.zeros(3)
@@ -210,20 +329,33 @@ class RecursiveDynamics:
 
     def g(self, q) -> np.ndarray:
         """Gravity terms."""
-        zero = np.zeros_like(np.asarray(q, dtype=float))
+        zero = np.zeros(np.shape(q))
         return self._run(q, zero, zero, True)
 
     def c(self, q, dq) -> np.ndarray:
         """Coriolis and centrifugal terms."""
-        return self._run(q, dq, np.zeros_like(np.asarray(q, dtype=float)), False)
+        return self._run(q, dq, np.zeros(np.shape(q)), False)
 
     def M(self, q) -> np.ndarray:
-        """Inertia matrix (column j: the forces of a unit acceleration of joint j).
+        """Inertia matrix.
 
-        The forward pass runs once per column on the batch stacked ``n`` times.
+        Compiled: the composite rigid body algorithm (exactly symmetric). NumPy: column
+        j is the forces of a unit acceleration of joint j, the forward pass run once per
+        column on the batch stacked ``n`` times.
         """
-        q = np.asarray(q, dtype=float)
+        one = self._one
+        if one is not None:
+            try:  # one state, as in _run
+                return one[1](one[2], q)
+            except (TypeError, ValueError):
+                pass
         n = self.n
+        q = np.asarray(q, dtype=float)
+        if self.compiled:
+            Q = _flat(q, q.shape, n)
+            out = np.empty((Q.shape[0], n, n))
+            _split(_kernels()[1], out, self._constants, Q)
+            return out.reshape(q.shape + (n,))
         flat = q.reshape(-1, n)
         count = flat.shape[0]
         stacked = np.tile(flat, (n, 1))
