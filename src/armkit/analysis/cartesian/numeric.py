@@ -94,8 +94,9 @@ def _numeric_inertia(robot) -> Callable[[np.ndarray], np.ndarray]:
     :math:`B_m`; any other robot the sum over its bodies at each configuration
     (:func:`armkit.analysis.cartesian.spatial.inertia_at`).
     """
-    try:
-        links = RecursiveDynamics.of(robot)
+    try:  # NumPy's routine: the analyses evaluate a few configurations, and the
+        # compiled kernels would cost their first compile (seconds) for them
+        links = RecursiveDynamics.of(robot, backend="numpy")
     except ModelError:
         return _pointwise(lambda x: inertia_at(robot, x), robot.n)
     rotors = (numeric_function(robot.drive.reflected_inertia, [robot.q],
