@@ -54,3 +54,26 @@ def test_the_key_follows_the_model(tmp_path):
     other.write_text(URDF.replace('<mass value="0.5"/>', '<mass value="0.6"/>'))
     assert content_key(load_urdf(path)) == content_key(load_urdf(path))
     assert content_key(load_urdf(path)) != content_key(load_urdf(other))
+
+
+def test_a_kernel_source_stored_by_another_armkit_is_not_loaded(tmp_path, monkeypatch):
+    """A generated source is keyed by the generator's own code, not only by the model.
+
+    An older armkit's module (without what this one reads, e.g. ``NATIVE``) under the
+    same model key was loaded and failed after an upgrade; now the key differs.
+    """
+    from armkit.numeric import compile as compiled
+    from armkit.numeric.compile import compile_matrix, store_function, stored_function
+
+    monkeypatch.setenv("ARMKIT_CACHE_DIR", str(tmp_path))
+    x = sp.Symbol("x")
+    f = compile_matrix(sp.Matrix([sum(sp.cos(k * x) for k in range(1, 9))]), [[x]],
+                       backend="numpy")
+    parts = ("dynamics-kernel", "a model", "M", "numpy")
+    store_function(parts, f)
+    monkeypatch.setattr(compiled, "_STORED", {})
+    found = stored_function(parts)
+    assert found is not None and found.source == f.source
+    monkeypatch.setattr(compiled, "_STORED", {})
+    monkeypatch.setattr(compiled, "_CODE", ["another armkit's compile.py"])
+    assert stored_function(parts) is None

@@ -224,8 +224,8 @@ def test_equal_matrices_compile_once_per_process():
 
 
 def test_generated_sources_are_kept_on_disk_by_content(tmp_path, monkeypatch):
-    from armkit.numeric.compile import source_key
-    from armkit.store import entry_key, read_entry
+    from armkit.numeric.compile import source_key, stored_key
+    from armkit.store import read_entry
 
     monkeypatch.setenv("ARMKIT_CACHE_DIR", str(tmp_path))
     x, y, k = sp.symbols("x y k", real=True)
@@ -233,7 +233,7 @@ def test_generated_sources_are_kept_on_disk_by_content(tmp_path, monkeypatch):
     f = compile_matrix(matrix, [(x, y)], params={k: 0.3}, backend="numpy")
     parts = source_key(matrix, [(x, y)], {k: 0.3}, "numpy")
     assert parts is not None
-    entry = read_entry("kernel-sources", entry_key(parts))
+    entry = read_entry("kernel-sources", stored_key(parts))
     assert entry["source"] == f.source and entry["operations"] == f.operations
     assert source_key(matrix, [(x, y)], {k: 0.4}, "numpy") != parts  # other values
     assert source_key(matrix, [(y, x)], {k: 0.3}, "numpy") != parts  # other input order

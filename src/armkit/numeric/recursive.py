@@ -232,10 +232,10 @@ def _split(kernel, out: np.ndarray, *arrays) -> None:
     if count < _PARALLEL_MIN_BATCH:
         kernel(*arrays, out)
         return
-    from armkit.numeric.compile import _pool
+    from armkit.numeric.compile import thread_pool
 
     C, *batched = arrays
-    pool, workers = _pool()
+    pool, workers = thread_pool()
     edges = np.linspace(0, count, workers + 1).astype(int)
     jobs = [pool.submit(kernel, C, *(a[i:j] if isinstance(a, np.ndarray) else a
                                      for a in batched), out[i:j])
