@@ -170,19 +170,19 @@ _TRIG_BLOCK = 256
 """States per block whose joint-angle sines and cosines are computed in one vectorized pass."""
 
 def _kernel_source(code: _Code, numpy_code: _Code, sizes: Sequence[int],
-                   trig: Sequence[tuple[int, int]] = (), shape: tuple[int, ...] = (1,)) -> str:
+                   trig: Sequence[tuple[int, int]] = (), shape: tuple[int, ...] = (1,),
+                   emitted: bool = False) -> str:
     """Source of the generated module.
 
     ``trig``: the inputs ``(k, i)`` whose ``cos``/``sin`` the scalar code reads as
     ``_s{k}_{i}``/``_c{k}_{i}``, computed a block at a time by ``_trig_columns``. When the
-    scalar code is plain arithmetic (:func:`armkit.numeric.straight.supported`), the
-    module names it in ``NATIVE`` and the kernel is compiled by LLVM directly
+    scalar code is plain arithmetic (``emitted``: :func:`armkit.numeric.straight.supported`),
+    the module names it in ``NATIVE`` and the kernel is compiled by LLVM directly
     (:mod:`armkit.numeric.native`); ``numba_kernels()`` (numba's lowering of the same
     statements) is the route of any other body, and the fallback.
     """
     args = ", ".join(f"a{k}" for k in range(len(sizes))) + ", out"
     loads = [f"_a{k}_{i} = a{k}[_b, {i}]" for k, size in enumerate(sizes) for i in range(size)]
-    emitted = straight.supported(code.statements, code.outputs)
     body = [f"{name} = {value}" for name, value in code.statements]
     body += [f"out[_b, {i}] = {value}" for i, value in enumerate(code.outputs)]
     vloads = [f"_a{k}_{i} = a{k}[:, {i}]" for k, size in enumerate(sizes) for i in range(size)]
@@ -781,7 +781,8 @@ def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunctio
     scalar = _generate(([(s, e.xreplace(trig_names)) for s, e in statements],
                         [e.xreplace(trig_names) for e in outputs]),
                        PythonCodePrinter({"fully_qualified_modules": True}))
-    if straight.supported(scalar.statements, scalar.outputs):
+    emitted = straight.supported(scalar.statements, scalar.outputs)
+    if emitted:
         # plain arithmetic runs on arrays as written: NumPy only computes the trig inputs
         vector = _Code(tuple((str(trig_names[f(symbols[sum(sizes[:k]) + i])]),
                               f"numpy.{f.__name__}(_a{k}_{i})")
@@ -790,7 +791,7 @@ def _compile(matrix, inputs, params, backend: str, what: str) -> CompiledFunctio
     else:
         vector = _generate((statements, outputs),
                            NumPyPrinter({"fully_qualified_modules": True}))
-    source = _kernel_source(scalar, vector, sizes, used, tuple(shape))
+    source = _kernel_source(scalar, vector, sizes, used, tuple(shape), emitted)
     module = _load(source, on_disk=backend == "numba")
     compiled = CompiledFunction(tuple(shape), sizes, backend, source, operations, module)
     if len(_COMPILED_MATRICES) >= _COMPILED_MATRICES_MAX:

@@ -40,14 +40,13 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from armkit.numeric.cache import write_atomic
-from armkit.numeric.straight import parse
+from armkit.numeric.straight import BINARY, parse
 
 BLOCK = 256
 """States per block whose joint-angle sines and cosines are computed in one vectorized pass."""
 
 _BODY_FLAGS = "contract reassoc nsz arcp"
 _TRIG_FLAGS = "contract"
-_BINARY = {ast.Add: "fadd", ast.Sub: "fsub", ast.Mult: "fmul", ast.Div: "fdiv"}
 _MAGIC = b"armkit-native-1\n"
 
 # fdlibm's kernel polynomials and Cody-Waite constants (as in armkit.numeric.trigkernel)
@@ -177,12 +176,13 @@ def _emit(f: _Lines, node: ast.AST, names: dict[str, str]) -> str:
         value = _emit(f, node.operand, names)
         return f.new(f"fneg {_BODY_FLAGS} double {value}") if isinstance(
             node.op, ast.USub) else value
-    assert isinstance(node, ast.BinOp)
+    if not isinstance(node, ast.BinOp):  # straight.supported admits nothing else
+        raise ValueError(f"not a native body: {ast.dump(node)}")
     if isinstance(node.op, ast.Pow):
         return _power(f, _emit(f, node.left, names), node.right)
     left = _emit(f, node.left, names)
     right = _emit(f, node.right, names)
-    return f.new(f"{_BINARY[type(node.op)]} {_BODY_FLAGS} double {left}, {right}")
+    return f.new(f"{BINARY[type(node.op)]} {_BODY_FLAGS} double {left}, {right}")
 
 
 def _power(f: _Lines, base: str, exponent_node: ast.AST) -> str:

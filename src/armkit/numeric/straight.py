@@ -19,7 +19,8 @@ import ast
 import functools
 from typing import Sequence
 
-_BINARY = {ast.Add: "fadd", ast.Sub: "fsub", ast.Mult: "fmul", ast.Div: "fdiv"}
+BINARY = {ast.Add: "fadd", ast.Sub: "fsub", ast.Mult: "fmul", ast.Div: "fdiv"}
+"""The binary operators a native body may hold, and their LLVM instructions."""
 
 
 def _supported(node: ast.AST) -> bool:
@@ -30,7 +31,7 @@ def _supported(node: ast.AST) -> bool:
                 exponent = exponent.operand
             return (isinstance(exponent, ast.Constant) and type(exponent.value) is int
                     and _supported(node.left))
-        return type(node.op) in _BINARY and _supported(node.left) and _supported(node.right)
+        return type(node.op) in BINARY and _supported(node.left) and _supported(node.right)
     if isinstance(node, ast.UnaryOp):
         return isinstance(node.op, (ast.USub, ast.UAdd)) and _supported(node.operand)
     if isinstance(node, ast.Name):
