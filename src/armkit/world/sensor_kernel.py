@@ -59,6 +59,19 @@ def _cast(dx, dy, dist2, radius, first, count, ok, rays, ux, uy, reach):  # prag
     return owner[:h], ray[:h], t[:h]
 
 
+def _hit_points(sensor, origin, owner, ray, t, ux, uy, counters):
+    """Return the return points (x, y): ranges ``t`` along ``ray`` from ``origin[owner]``.
+
+    A noisy sensor adds its seeded range noise first (clipped at 0).
+    """
+    if sensor.noise > 0.0:
+        if counters is None:
+            raise ModelError("a noisy sensor needs counters here")
+        normals = counter_normals(counters[0][owner], counters[1], ray)
+        t = np.maximum(t + sensor.noise * normals, 0.0)
+    return origin[owner, 0] + t * ux[ray], origin[owner, 1] + t * uy[ray]
+
+
 @numba.njit(cache=True)
 def _accumulate(memory, owner, px, py, ux, uy, ray):  # pragma: no cover
     m = memory.shape[0]
@@ -116,18 +129,11 @@ def sense_and_remember(sensor: ProximitySensor, origin: np.ndarray, center: np.n
     d = cone.offset
     owner, ray, t = _cast(d[:, 0], d[:, 1], cone.distance2, radius, cone.first.astype(np.int64),
                           count, ok, sensor.rays, ux, uy, float(sensor.range))
-    if sensor.noise > 0.0:
-        if counters is None:
-            raise ModelError("a noisy sensor needs counters here")
-        normals = counter_normals(counters[0][owner], counters[1], ray)
-        t = np.maximum(t + sensor.noise * normals, 0.0)
-    rx, ry = ux[ray], uy[ray]
-    px = origin[owner, 0] + t * rx
-    py = origin[owner, 1] + t * ry
+    px, py = _hit_points(sensor, origin, owner, ray, t, ux, uy, counters)
     _accumulate(memory, owner, px, py, ux, uy, ray)
     if not readings:
         return None
-    return _hit_readings(origin.shape[0], owner, ray, px, py, rx, ry)
+    return _hit_readings(origin.shape[0], owner, ray, px, py, ux[ray], uy[ray])
 
 
 def _hit_readings(m: int, owner: np.ndarray, ray: np.ndarray, px: np.ndarray, py: np.ndarray,
@@ -280,14 +286,7 @@ def sense_and_remember_many(sensor: ProximitySensor, origin: np.ndarray, centers
         np.ascontiguousarray(d[..., 0]), np.ascontiguousarray(d[..., 1]), cone.distance2,
         radii, cone.first.astype(np.int64), count, ok, sensor.rays, ux, uy,
         float(sensor.range))
-    if sensor.noise > 0.0:
-        if counters is None:
-            raise ModelError("a noisy sensor needs counters here")
-        normals = counter_normals(counters[0][owner], counters[1], ray)
-        t = np.maximum(t + sensor.noise * normals, 0.0)
-    rx, ry = ux[ray], uy[ray]
-    px = origin[owner, 0] + t * rx
-    py = origin[owner, 1] + t * ry
+    px, py = _hit_points(sensor, origin, owner, ray, t, ux, uy, counters)
     slot = owner * K + label
     flat = memory.reshape(m * K, MEMORY_SIZE)
     _accumulate(flat, slot, px, py, ux, uy, ray)
@@ -298,7 +297,7 @@ def sense_and_remember_many(sensor: ProximitySensor, origin: np.ndarray, centers
         motion[...] = moving.reshape(m, K, MOTION_SIZE)
     if not readings:
         return None
-    found = _hit_readings(m, owner, ray, px, py, rx, ry)
+    found = _hit_readings(m, owner, ray, px, py, ux[ray], uy[ray])
     labels = np.full(found.hit.shape, -1, np.int64)
     labels[found.hit] = label  # _hit_readings keeps the hits' order within each episode
     return found, labels
