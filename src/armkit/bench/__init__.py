@@ -132,3 +132,15 @@ def bench_command(quick: bool = False, json_path: str | None = None, modules=Non
         Path(json_path).write_text(json.dumps(document, indent=2) + "\n")
         console.print(f"  wrote {json_path}", style="dim")
     return 1 if any(r.get("failed") for r in rows) else 0
+
+
+def script_main(description: str, modules: tuple[str, ...]) -> int:
+    """Run a ``benchmarks/`` script: ``[--quick] [--json FILE]`` over ``modules``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=description.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--json", default=None, metavar="FILE")
+    args = parser.parse_args()
+    return bench_command(quick=args.quick, json_path=args.json, modules=modules)
+
