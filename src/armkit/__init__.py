@@ -15,28 +15,49 @@ Conventions (symbols, units, DH form, planar angles): ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from armkit import notebook  # noqa: E402,I001  (registers the notebook renderers)
-from armkit.analysis.cartesian.inertia import CartesianInertia, cartesian_inertia
-from armkit.app import solve_spec as solve
-from armkit.errors import ArmkitError, ModelError, SpecError
-from armkit.kinds import SolveContext
-from armkit.model import (
-    Body,
-    DHLink,
-    EquationsOfMotion,
-    PlanarBody,
-    PlanarLink,
-    Robot,
-    dh_chain,
-    planar_bodies,
-    planar_chain,
-)
-from armkit.model.coefficients import DynamicCoefficients, dynamic_coefficients
-from armkit.model.dynamics import SkewCheck, derive_dynamics
-from armkit.numeric.evaluate import CompiledDynamics, compile_dynamics, numeric_function
-from armkit.results import ProblemResult
-from armkit.spec import Spec, load_spec, parse_spec, robot_from_spec
+import importlib
+from typing import Any
+
 from armkit.version import __version__
+
+_PUBLIC = {
+    "ArmkitError": "armkit.errors", "ModelError": "armkit.errors", "SpecError": "armkit.errors",
+    "Body": "armkit.model", "DHLink": "armkit.model", "EquationsOfMotion": "armkit.model",
+    "PlanarBody": "armkit.model", "PlanarLink": "armkit.model", "Robot": "armkit.model",
+    "dh_chain": "armkit.model", "planar_bodies": "armkit.model", "planar_chain": "armkit.model",
+    "CartesianInertia": "armkit.analysis.cartesian.inertia",
+    "cartesian_inertia": "armkit.analysis.cartesian.inertia",
+    "DynamicCoefficients": "armkit.model.coefficients",
+    "dynamic_coefficients": "armkit.model.coefficients",
+    "SkewCheck": "armkit.model.dynamics", "derive_dynamics": "armkit.model.dynamics",
+    "CompiledDynamics": "armkit.numeric.evaluate", "compile_dynamics": "armkit.numeric.evaluate",
+    "numeric_function": "armkit.numeric.evaluate",
+    "ProblemResult": "armkit.results", "SolveContext": "armkit.kinds",
+    "Spec": "armkit.spec", "load_spec": "armkit.spec", "parse_spec": "armkit.spec",
+    "robot_from_spec": "armkit.spec",
+}
+"""Where each public name lives: imported on first use, so that ``import armkit`` (and every
+command line call, ``armkit --version`` included) does not load SymPy, NumPy and Matplotlib
+before it needs them. The notebook renderers are registered on the first rich display
+(:func:`armkit.display.render`)."""
+
+
+def __getattr__(name: str) -> Any:
+    if name == "solve":
+        value: Any = importlib.import_module("armkit.app").solve_spec
+    elif name == "notebook":
+        value = importlib.import_module("armkit.notebook")
+    elif name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+    else:
+        raise AttributeError(f"module 'armkit' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "ArmkitError", "Body", "CartesianInertia", "CompiledDynamics", "DHLink",

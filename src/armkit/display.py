@@ -4,17 +4,19 @@ Objects a user holds (a solved problem, equations of motion, coefficients, compi
 functions, robots, animations, sweeps) derive from :class:`RichDisplay`. Their
 ``_repr_html_`` and ``_repr_latex_`` look up a renderer registered for their type, so the
 records stay in their own layer while the renderers, which need the report's MathML and
-figures, live above them in :mod:`armkit.notebook` (registered when ``armkit`` is imported).
+figures, live above them in :mod:`armkit.notebook` (registered on the first display).
 A type without a renderer displays as its plain ``repr``.
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import Any, Callable
 
 Renderer = Callable[[Any], str]
 
 _RENDERERS: dict[tuple[str, str], Renderer] = {}
+_LOADED: list[bool] = []
 
 
 def _name(cls: type) -> str:
@@ -31,7 +33,14 @@ def register(cls: type | str, mime: str, renderer: Renderer) -> None:
 
 
 def render(obj: Any, mime: str) -> str | None:
-    """Return the ``mime`` form of ``obj`` from the renderer of its nearest registered type."""
+    """Return the ``mime`` form of ``obj`` from the renderer of its nearest registered type.
+
+    The first call loads :mod:`armkit.notebook`, which registers armkit's own renderers
+    (by name, so this lowest layer imports nothing above it at import time).
+    """
+    if not _LOADED:
+        _LOADED.append(True)
+        importlib.import_module("armkit.notebook")
     for cls in type(obj).__mro__:
         renderer = _RENDERERS.get((_name(cls), mime))
         if renderer is not None:

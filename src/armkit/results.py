@@ -301,14 +301,24 @@ def symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
     return dict(found)
 
 
+STORED_ORDER_OPS = 1000
+"""A symbolic value of more operations is exported with its terms in SymPy's stored order
+(``sstr(..., order="none")``: the same expression, printed about three times faster than
+sorted; a 6-DOF arm's Coriolis vector takes 0.35 s instead of 1.2 s). Smaller values
+print their terms sorted, as SymPy shows them."""
+
+
 def _symbolic_json(value: sp.Basic | sp.MatrixBase) -> dict[str, str]:
     from armkit.symbolic.latex import latex
 
-    if isinstance(value, sp.MatrixBase):
-        text = remembered_text("sstr", value, lambda: "Matrix(" + sp.sstr(value.tolist()) + ")")
-    else:
-        text = remembered_text("sstr", value, lambda: sp.sstr(value))
     ops = operation_count(value)
+    order = "none" if ops > STORED_ORDER_OPS else None
+    if isinstance(value, sp.MatrixBase):
+        text = remembered_text("sstr", value, lambda: "Matrix(" + sp.sstr(
+            value.tolist(), order=order) + ")", f"order={order}")
+    else:
+        text = remembered_text("sstr", value, lambda: sp.sstr(value, order=order),
+                               f"order={order}")
     if not LATEX_EXPORT.allows(ops):
         tex = rf"\text{{(expression of {ops} operations: see the sympy form)}}"
     else:

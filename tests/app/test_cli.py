@@ -229,3 +229,23 @@ def test_every_option_and_command_has_help_text():
 def test_version():
     status, out, _ = run(["--version"])
     assert status == 0 and out.strip() == f"armkit {armkit.__version__}"
+
+
+def test_importing_armkit_loads_no_sympy_numpy_or_matplotlib_until_used():
+    code = ("import sys, armkit; heavy = {'sympy', 'numpy', 'matplotlib'}; "
+            "print(sorted(heavy & set(sys.modules))); "
+            "print(armkit.solve.__name__, armkit.Robot.__name__, armkit.notebook.__name__); "
+            "print('sympy' in sys.modules, 'load_spec' in dir(armkit))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)
+    assert done.stdout.splitlines() == ["[]", "solve_spec Robot armkit.notebook", "True True"]
+
+
+def test_a_result_displays_itself_without_importing_the_notebook_package_first():
+    code = ("import sys, armkit.results as r; "
+            "p = r.ProblemResult(id='a', kind='dynamics', title='t', spec='s'); "
+            "assert 'armkit.notebook' not in sys.modules; html = p._repr_html_(); "
+            "print('armkit.notebook' in sys.modules, html is not None and '<' in html)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)
+    assert done.stdout.split() == ["True", "True"]

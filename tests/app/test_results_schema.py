@@ -62,3 +62,21 @@ def test_non_finite_results_are_undefined_never_numbers():
     assert marked["ok"] is results["ok"] and marked["expr"] == results["expr"]
     exported = json.dumps(ProblemResult("p", "k", "t", "s", results=marked).to_json())
     assert '"inf"' not in exported and '"nan"' not in exported and "Infinity" not in exported
+
+
+def test_a_large_symbolic_value_is_exported_in_stored_order_and_reads_back_equal():
+    import sympy as sp
+
+    from armkit.results import STORED_ORDER_OPS, symbolic_json
+    from armkit.symbolic.budgets import operation_count
+
+    q = sp.symbols("q1:7")
+    big = sp.Add(*[sp.Rational(k, 7) * sp.cos(q[k % 6] + k * q[(k + 1) % 6]) * q[k % 5]
+                   for k in range(1, 300)])
+    small = q[0] + 2 * q[1]
+    assert operation_count(big) > STORED_ORDER_OPS >= operation_count(small)
+    for value in (big, sp.ImmutableMatrix([[big, small]]), small):
+        text = symbolic_json(value)["sympy"]
+        back = sp.sympify(text, locals={s.name: s for s in q} | {"Matrix": sp.ImmutableMatrix})
+        assert back == value
+    assert symbolic_json(small)["sympy"] == "q1 + 2*q2"  # small values print sorted

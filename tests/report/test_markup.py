@@ -124,6 +124,21 @@ def test_huge_symbolic_values_are_not_printed(monkeypatch):
     assert "<math" in value_html(sp.sin(x))
 
 
+def test_a_long_formula_is_folded_and_converted_once(monkeypatch):
+    import armkit.report.mathml as mathml
+    import armkit.report.values as values
+
+    calls = []
+    convert = mathml.convert
+    monkeypatch.setattr(mathml, "convert", lambda *a, **k: calls.append(a) or convert(*a, **k))
+    x = sp.Symbol("x")
+    long = sp.Add(*[sp.sin(k * x) * x**k for k in range(1, 120)])
+    html = value_html(long)
+    assert len(values.latex(long)) > values.LONG_LATEX
+    assert html.startswith('<details class="long-math">') and html.count("<math") == 1
+    assert 'display="block"' in html and len(calls) == 1
+
+
 def test_values_in_markdown_are_one_table_safe_line():
     assert value_markdown(sp.Abs(sp.Symbol("x"))) == r"$\left\vert {x}\right\vert $"
     assert value_markdown("a | b") == r"a \| b"

@@ -1,7 +1,7 @@
 """armkit in Jupyter: rich display of results, models and simulations.
 
-Importing :mod:`armkit` registers the renderers below, so in a notebook the objects a
-user holds show themselves: a solved problem as its report section (with its animations
+The first rich display registers the renderers below, so in a notebook the objects a user
+holds show themselves: a solved problem as its report section (with its animations
 behind a slider over time), equations of motion and coefficients in textbook form,
 compiled functions with their shapes and sizes, a robot as a drawing, a sweep as a table.
 

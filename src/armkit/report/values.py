@@ -160,12 +160,11 @@ def classify(value: Any) -> tuple[str, Any]:
 # HTML
 # -------------------------------------------------------------------------------------------
 def _math_html(tex: str, display: bool = False) -> str:
-    markup = to_mathml(tex, display=display)
-    if len(tex) > LONG_LATEX:
+    if len(tex) > LONG_LATEX:  # folded, shown as display math only (converted once)
         return (f'<details class="long-math"><summary>long expression ({len(tex)} characters '
                 f'of LaTeX)</summary><div class="math-display">{to_mathml(tex, True)}</div>'
                 "</details>")
-    return markup
+    return to_mathml(tex, display=display)
 
 
 def _array_html(array: np.ndarray) -> str:
