@@ -77,3 +77,31 @@ def test_a_kernel_source_stored_by_another_armkit_is_not_loaded(tmp_path, monkey
     monkeypatch.setattr(compiled, "_STORED", {})
     monkeypatch.setattr(compiled, "_CODE", ["another armkit's compile.py"])
     assert stored_function(parts) is None
+
+
+def test_a_closed_form_over_its_budget_is_remembered_and_not_attempted_again(tmp_path,
+                                                                               monkeypatch):
+    import armkit.model.series as series
+    import armkit.numeric.cache as cache
+
+    monkeypatch.setenv("ARMKIT_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(series, "CLOSED_FORM_TERMS", 5)
+    path = tmp_path / "tilted.urdf"
+    path.write_text(URDF)
+    robot = load_urdf(path)
+    with pytest.raises(series.ClosedFormTooLarge) as cold:
+        cached_dynamics(robot, min_seconds=0.0)
+    assert [p.suffix for p in (tmp_path / "dynamics").iterdir()] == [".too-large"]
+
+    def derive(_robot):
+        raise AssertionError("derived again")
+
+    monkeypatch.setattr(cache, "derive_dynamics", derive)
+    with pytest.raises(series.ClosedFormTooLarge) as warm:
+        cached_dynamics(robot, min_seconds=0.0)
+    assert warm.value.terms == cold.value.terms > 5
+    # another robot is not affected by the marker
+    other = tmp_path / "heavier.urdf"
+    other.write_text(URDF.replace('<mass value="0.5"/>', '<mass value="0.6"/>'))
+    with pytest.raises(AssertionError, match="derived again"):
+        cached_dynamics(load_urdf(other), min_seconds=0.0)

@@ -19,6 +19,7 @@ from sympy.core.cache import clear_cache
 
 import armkit.model
 from armkit.model.dynamics import EquationsOfMotion, derive_dynamics
+from armkit.model.series import ClosedFormTooLarge
 from armkit.store import cache_dir, source_digest, write_atomic
 from armkit.symbolic.printed import expression_digest
 from armkit.version import __version__
@@ -110,8 +111,22 @@ def cached_dynamics(robot, *, min_seconds: float = SLOW_DERIVATION_S):
     Returns
     -------
     EquationsOfMotion
+
+    Raises
+    ------
+    ClosedFormTooLarge
+        When the closed form is over its budget (remembered as well: a slow attempt that
+        ended so is not made again for the same robot and code).
     """
     path = cache_dir() / "dynamics" / f"{content_key(robot)}.pickle"
+    too_large = path.with_suffix(".too-large")
+    if too_large.exists():  # a previous run found the closed form over its budget
+        try:
+            terms = int(too_large.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            too_large.unlink(missing_ok=True)
+        else:
+            raise ClosedFormTooLarge(terms)
     if path.exists():
         try:
             fields = load_expressions(path.read_bytes())
@@ -119,7 +134,15 @@ def cached_dynamics(robot, *, min_seconds: float = SLOW_DERIVATION_S):
         except (OSError, pickle.UnpicklingError, EOFError, TypeError, AttributeError):
             path.unlink(missing_ok=True)  # unreadable entry: derive again
     start = time.perf_counter()
-    eom = derive_dynamics(robot)
+    try:
+        eom = derive_dynamics(robot)
+    except ClosedFormTooLarge as exc:  # remembered: the next run does not try again
+        if time.perf_counter() - start >= min_seconds:
+            try:
+                write_atomic(too_large, str(exc.terms).encode())
+            except OSError:
+                pass
+        raise
     if time.perf_counter() - start >= min_seconds:
         fields = dict(M=eom.M, c=eom.c, g=eom.g, S=eom.S, christoffel=eom.christoffel,
                       kinetic=eom.kinetic, potential=eom.potential, torque=eom.torque,
