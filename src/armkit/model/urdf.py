@@ -12,7 +12,9 @@ meshes are never loaded. The chain is then built here:
 * links off the chain (side branches, the links beyond ``tip``) are carried rigidly: their
   joints are locked at zero and their inertials fold into the chain body they hang from
   (listed in :attr:`UrdfChain.locked`); links before the first moving joint do not move
-  and are left out of the dynamics.
+  and are left out of the dynamics;
+* each moving joint's ``<dynamics>`` (``damping``, ``friction``) is kept in the chain and
+  becomes its viscous and Coulomb friction when asked (``urdf_dynamics``).
 
 Conventions: URDF's ``rpy`` is the fixed-axis roll-pitch-yaw ``Rz(y) Ry(p) Rx(r)``; the
 inertia tensor of ``<inertial>`` is at the COM, in the axes of the inertial origin.
@@ -30,6 +32,7 @@ import sympy as sp
 
 from armkit.errors import ModelError
 from armkit.model.chain import ChainBody, ChainJoint
+from armkit.model.drive import JointDrive, drive_or_none
 from armkit.model.spatial import spatial_chain
 from armkit.store import entry_key, read_entry, source_digest, write_entry
 from armkit.symbolic.types import IM
@@ -60,6 +63,9 @@ class UrdfChain:
         The links folded into each body (its own link first).
     locked : tuple of str
         Joints off the chain, locked at zero.
+    dynamics : tuple of (float, float)
+        Each moving joint's ``<dynamics>`` ``damping`` [N m s/rad or N s/m] and
+        ``friction`` [N m or N] as written (0 where absent).
     """
 
     name: str
@@ -71,6 +77,7 @@ class UrdfChain:
     tool: np.ndarray
     folded: tuple[tuple[str, ...], ...]
     locked: tuple[str, ...]
+    dynamics: tuple[tuple[float, float], ...] = ()
 
 
 def _load(path: Path):
@@ -312,7 +319,17 @@ def _build(name, base, tip, path_joints, moving, links, children) -> UrdfChain:
         folded.append(tuple(members))
     tool = where[tip] if owner[tip] == len(moving) - 1 else np.eye(4)
     return UrdfChain(name, base, tip, tuple(j.name for j in moving), tuple(joints),
-                     tuple(bodies), tool, tuple(folded), tuple(locked))
+                     tuple(bodies), tool, tuple(folded), tuple(locked),
+                     tuple(_dynamics(j) for j in moving))
+
+
+def _dynamics(joint) -> tuple[float, float]:
+    """Return a joint's ``<dynamics>`` (damping, friction), 0 for what it does not give."""
+    found = getattr(joint, "dynamics", None)
+    damping = getattr(found, "damping", None)
+    friction = getattr(found, "friction", None)
+    return (float(damping) if damping is not None else 0.0,
+            float(friction) if friction is not None else 0.0)
 
 
 def number(value: float) -> sp.Expr:
@@ -328,8 +345,20 @@ def _matrix(values: np.ndarray) -> IM:
                         [number(v) for v in np.atleast_2d(values).ravel()]))
 
 
-def urdf_robot(chain: UrdfChain, *, gravity: Sequence = (0, 0, -9.81), name: str | None = None):
-    """Build the :class:`~armkit.model.robot.Robot` of a :class:`UrdfChain`."""
+def urdf_robot(chain: UrdfChain, *, gravity: Sequence = (0, 0, -9.81), name: str | None = None,
+               dynamics: bool = False):
+    """Build the :class:`~armkit.model.robot.Robot` of a :class:`UrdfChain`.
+
+    ``dynamics``: take each joint's ``<dynamics>`` as its friction, ``damping`` as the
+    viscous coefficient :math:`F_v` and ``friction`` as the Coulomb torque :math:`F_s`
+    (docs/drive-train.md); otherwise they are left out, and a note says so when the file
+    gives any.
+
+    Raises
+    ------
+    ModelError
+        With ``dynamics``, for a negative damping or friction (naming the joint).
+    """
     joints = [ChainJoint(cast(Literal["R", "P"], kind), _matrix(origin), IM(_matrix(axis).T),
                          name=joint_name)
               for (kind, origin, axis), joint_name in zip(chain.joints, chain.joint_names,
@@ -338,11 +367,27 @@ def urdf_robot(chain: UrdfChain, *, gravity: Sequence = (0, 0, -9.81), name: str
               for (mass, com, inertia), links in zip(chain.bodies, chain.folded, strict=True)]
     robot = spatial_chain(joints, bodies, tool=_matrix(chain.tool), gravity=gravity,
                           name=name or chain.name, form="urdf")
-    return replace(robot, notes=urdf_notes(chain))
+    drive = urdf_drive(chain) if dynamics else None
+    return replace(robot, notes=urdf_notes(chain, dynamics), drive=drive)
 
 
-def urdf_notes(chain: UrdfChain) -> tuple[str, ...]:
-    """Say which chain was read, which links were folded and which joints locked."""
+def urdf_drive(chain: UrdfChain):
+    """Return the joint friction the chain's ``<dynamics>`` give (``None`` when all are 0)."""
+    drives = []
+    for joint, (damping, friction) in zip(chain.joint_names, chain.dynamics, strict=True):
+        for what, value in (("damping", damping), ("friction", friction)):
+            if not np.isfinite(value) or value < 0:
+                raise ModelError(f"joint {joint!r}: <dynamics> {what} must be a number >= 0, "
+                                 f"got {value:g}")
+        drives.append(JointDrive(viscous=number(damping), coulomb=number(friction)))
+    return drive_or_none(drives)
+
+
+def urdf_notes(chain: UrdfChain, dynamics: bool = False) -> tuple[str, ...]:
+    """Say which chain was read, which links were folded and which joints locked.
+
+    And what became of the joints' ``<dynamics>`` (``dynamics``: taken as their friction).
+    """
     notes = [f"URDF chain {chain.base} → {chain.tip}: joints "
              f"{', '.join(chain.joint_names)} (q1..q{len(chain.joint_names)})."]
     folded = [f"{', '.join(links[1:])} into {links[0]}" for links in chain.folded
@@ -351,13 +396,29 @@ def urdf_notes(chain: UrdfChain) -> tuple[str, ...]:
         notes.append(f"Rigidly attached links folded into their bodies: {'; '.join(folded)}.")
     if chain.locked:
         notes.append(f"Joints off the chain locked at zero: {', '.join(chain.locked)}.")
+    groups: dict[tuple[float, float], list[str]] = {}  # joints with the same values together
+    for joint, values in zip(chain.joint_names, chain.dynamics, strict=True):
+        if any(values):
+            groups.setdefault(values, []).append(joint)
+    given = [f"damping {damping:g}, friction {friction:g} for {', '.join(joints)}"
+             for (damping, friction), joints in groups.items()]
+    if given and dynamics:
+        notes.append("Joint friction from the URDF's `<dynamics>` (damping as the viscous "
+                     f"F_v, friction as the Coulomb F_s): {'; '.join(given)}.")
+    elif given:
+        notes.append(f"The URDF's `<dynamics>` ({'; '.join(given)}) are not in the model "
+                     "(urdf_dynamics = true in [robot] takes them as viscous and Coulomb "
+                     "friction).")
     return tuple(notes)
 
 
 def load_urdf(path: str | Path, *, base: str | None = None, tip: str | None = None,
-              gravity: Sequence = (0, 0, -9.81), name: str | None = None):
+              gravity: Sequence = (0, 0, -9.81), name: str | None = None,
+              dynamics: bool = False):
     """Read a URDF file and build its robot (:func:`read_urdf`, then :func:`urdf_robot`)."""
-    return urdf_robot(read_urdf(path, base, tip), gravity=gravity, name=name)
+    return urdf_robot(read_urdf(path, base, tip), gravity=gravity, name=name,
+                      dynamics=dynamics)
 
 
-__all__ = ["UrdfChain", "fold_inertials", "load_urdf", "read_urdf", "urdf_notes", "urdf_robot"]
+__all__ = ["UrdfChain", "fold_inertials", "load_urdf", "read_urdf", "urdf_drive", "urdf_notes",
+           "urdf_robot"]

@@ -25,8 +25,11 @@ DRIVE_KEYS = frozenset({"motor_inertia", "gear_ratio", "viscous", "coulomb"})
 
 
 def joint_drive(row: Table, names: Mapping[str, sp.Basic], params: Mapping,
-                where: str) -> JointDrive:
-    """Read the drive of one joint row (defaults: no rotor, ratio 1, no friction).
+                where: str, default: JointDrive | None = None) -> JointDrive:
+    """Read the drive of one joint row; a key it does not give keeps ``default``'s value.
+
+    ``default``: no rotor, ratio 1, no friction unless given (for a URDF joint, its
+    ``<dynamics>`` friction when read).
 
     Raises
     ------
@@ -34,7 +37,8 @@ def joint_drive(row: Table, names: Mapping[str, sp.Basic], params: Mapping,
         Located at the key: a value that is not an expression, a ``coulomb`` list that is
         not ``[F_s+, F_s-]``, or a negative inertia or friction coefficient.
     """
-    coulomb, negative = sp.Integer(0), None
+    default = default if default is not None else JointDrive()
+    coulomb, negative = default.coulomb, default.coulomb_negative
     raw = row.raw("coulomb", None)
     if isinstance(raw, list):
         if len(raw) != 2:
@@ -43,8 +47,9 @@ def joint_drive(row: Table, names: Mapping[str, sp.Basic], params: Mapping,
         coulomb, negative = row.expr_vector("coulomb", names, length=2)
     elif raw is not None:
         coulomb = row.expr("coulomb", names)
-    drive = JointDrive(row.expr("motor_inertia", names, 0), row.expr("gear_ratio", names, 1),
-                       row.expr("viscous", names, 0), coulomb, negative)
+    drive = JointDrive(row.expr("motor_inertia", names, default.motor_inertia),
+                       row.expr("gear_ratio", names, default.gear_ratio),
+                       row.expr("viscous", names, default.viscous), coulomb, negative)
     try:
         check_drive(drive, params, where)
     except SpecError as exc:
@@ -69,8 +74,10 @@ def urdf_drive_rows(robot: Robot, rows: Sequence[Table], joint_names: Sequence[s
     """Return the URDF ``robot`` with the drive train of its ``[[robot.joints]]`` rows.
 
     Each row names a moving joint of the chain (``name = "<urdf joint name>"``) and gives
-    some of :data:`DRIVE_KEYS`; joints without a row have no drive. The drives are put in
-    chain order (``joint_names``, the order of q1..qn).
+    some of :data:`DRIVE_KEYS`; a key it gives replaces that joint's value in
+    ``robot.drive`` (the URDF's ``<dynamics>`` friction when read), the others keep it;
+    joints without a row keep theirs. The drives are put in chain order (``joint_names``,
+    the order of q1..qn).
 
     Raises
     ------
@@ -79,7 +86,8 @@ def urdf_drive_rows(robot: Robot, rows: Sequence[Table], joint_names: Sequence[s
         joint of the chain (the message lists the chain's joints), a joint given twice,
         or a bad drive value.
     """
-    drives = [JointDrive()] * len(joint_names)
+    drives = (list(robot.drive.joints) if robot.drive is not None
+              else [JointDrive()] * len(joint_names))
     given: dict[str, int] = {}
     for index, row in enumerate(rows):
         row.check_keys(DRIVE_KEYS | {"name"})
@@ -92,9 +100,11 @@ def urdf_drive_rows(robot: Robot, rows: Sequence[Table], joint_names: Sequence[s
             raise row.error("name", f"{row.name}: joint {joint!r} is given twice (also in "
                             f"row {given[joint] + 1})")
         given[joint] = index
-        drives[joint_names.index(joint)] = joint_drive(row, names, robot.params, row.name)
-    drive = drive_or_none(drives) if rows else None
-    return replace(robot, drive=drive) if drive is not None else robot
+        at = joint_names.index(joint)
+        drives[at] = joint_drive(row, names, robot.params, row.name, drives[at])
+    if not rows:
+        return robot
+    return replace(robot, drive=drive_or_none(drives))
 
 
 __all__ = ["DRIVE_KEYS", "joint_drive", "urdf_drive_rows", "with_drive_rows"]

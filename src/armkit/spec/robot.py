@@ -34,7 +34,7 @@ ROBOT_KEYS = {"name", "gravity", "tool", "q", "tip", "planar", "dh", "bodies"}
 PLANAR_KEYS = {"joint", "length", "com", "mass", "inertia", "angle", "name", *DRIVE_KEYS}
 DH_KEYS = {"joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "name", *DRIVE_KEYS}
 BODY_KEYS = {"name", "mass", "inertia", "com", "angle"}
-URDF_KEYS = {"name", "gravity", "urdf", "base", "tip", "joints"}
+URDF_KEYS = {"name", "gravity", "urdf", "base", "tip", "joints", "urdf_dynamics"}
 MAX_JOINTS = 12
 
 
@@ -242,8 +242,10 @@ def _urdf_robot(spec: Spec, robot: Table) -> Robot:
     """Build the robot of ``[robot] urdf = "FILE.urdf"`` (path relative to the spec file).
 
     ``base`` and ``tip`` name links (defaults in docs/urdf.md); ``gravity`` defaults to
-    ``(0, 0, -9.81)`` [m/s^2]. Optional ``[[robot.joints]]`` rows give the drive train of
-    named joints (docs/drive-train.md). A URDF error is located at the key it concerns.
+    ``(0, 0, -9.81)`` [m/s^2]. ``urdf_dynamics = true`` takes the joints' ``<dynamics>``
+    as their friction. Optional ``[[robot.joints]]`` rows give the drive train of named
+    joints (docs/drive-train.md); a key a row gives replaces the URDF's value. A URDF
+    error is located at the key it concerns.
     """
     from armkit.model.urdf import read_urdf, urdf_robot
 
@@ -266,5 +268,10 @@ def _urdf_robot(spec: Spec, robot: Table) -> Robot:
                    "urdf")
         raise robot.error(key, message) from None
     name = robot.string("name", "") or chain.name
-    built = replace(urdf_robot(chain, gravity=gravity, name=name), params=dict(spec.params))
+    dynamics = robot.boolean("urdf_dynamics", False)
+    try:
+        built = urdf_robot(chain, gravity=gravity, name=name, dynamics=dynamics)
+    except ModelError as exc:  # a <dynamics> value that is not physical
+        raise robot.error("urdf_dynamics", str(exc)) from None
+    built = replace(built, params=dict(spec.params))
     return urdf_drive_rows(built, robot.tables("joints"), chain.joint_names, names)
