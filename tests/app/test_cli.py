@@ -231,14 +231,19 @@ def test_version():
     assert status == 0 and out.strip() == f"armkit {armkit.__version__}"
 
 
+def _fresh_python(code: str) -> str:
+    """Return what ``code`` prints in a new Python process."""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True).stdout
+
+
 def test_importing_armkit_loads_no_sympy_numpy_or_matplotlib_until_used():
     code = ("import sys, armkit; heavy = {'sympy', 'numpy', 'matplotlib'}; "
             "print(sorted(heavy & set(sys.modules))); "
             "print(armkit.solve.__name__, armkit.Robot.__name__, armkit.notebook.__name__); "
             "print('sympy' in sys.modules, 'load_spec' in dir(armkit))")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=True)
-    assert done.stdout.splitlines() == ["[]", "solve_spec Robot armkit.notebook", "True True"]
+    assert _fresh_python(code).splitlines() == ["[]", "solve_spec Robot armkit.notebook",
+                                                "True True"]
 
 
 def test_a_result_displays_itself_without_importing_the_notebook_package_first():
@@ -246,6 +251,4 @@ def test_a_result_displays_itself_without_importing_the_notebook_package_first()
             "p = r.ProblemResult(id='a', kind='dynamics', title='t', spec='s'); "
             "assert 'armkit.notebook' not in sys.modules; html = p._repr_html_(); "
             "print('armkit.notebook' in sys.modules, html is not None and '<' in html)")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=True)
-    assert done.stdout.split() == ["True", "True"]
+    assert _fresh_python(code).split() == ["True", "True"]
