@@ -124,10 +124,12 @@ def test_huge_symbolic_values_are_not_printed(monkeypatch):
     assert "<math" in value_html(sp.sin(x))
 
 
-def test_a_long_formula_is_folded_and_converted_once(monkeypatch):
+def test_a_long_formula_is_folded_and_converted_once(monkeypatch, tmp_path):
     import armkit.report.mathml as mathml
     import armkit.report.values as values
 
+    monkeypatch.setenv("ARMKIT_CACHE_DIR", str(tmp_path))  # nothing converted before
+    mathml.to_mathml.cache_clear()
     calls = []
     convert = mathml.convert
     monkeypatch.setattr(mathml, "convert", lambda *a, **k: calls.append(a) or convert(*a, **k))
