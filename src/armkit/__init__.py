@@ -18,7 +18,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from armkit.version import __version__
+from armkit.version import __version__ as __version__  # re-exported (in __all__)
 
 _PUBLIC = {
     "ArmkitError": "armkit.errors", "ModelError": "armkit.errors", "SpecError": "armkit.errors",
@@ -59,11 +59,4 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
 
-__all__ = [
-    "ArmkitError", "Body", "CartesianInertia", "CompiledDynamics", "DHLink",
-    "DynamicCoefficients", "EquationsOfMotion", "ModelError", "PlanarBody", "PlanarLink",
-    "ProblemResult", "Robot", "SkewCheck", "SolveContext", "Spec", "SpecError", "__version__",
-    "cartesian_inertia", "compile_dynamics", "derive_dynamics", "dh_chain",
-    "dynamic_coefficients", "load_spec", "notebook", "numeric_function", "parse_spec",
-    "planar_bodies", "planar_chain", "robot_from_spec", "solve",
-]
+__all__ = sorted([*_PUBLIC, "__version__", "notebook", "solve"])
