@@ -87,6 +87,26 @@ def _placements(C, Q, b, E, p):  # pragma: no cover (compiled)
                 p[i, r] = C[i, _P0 + r] + s * C[i, _P1 + r] + v * C[i, _P2 + r]
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _to_parent(E, p, i, n0, n1, n2, f0, f1, f2):  # pragma: no cover (compiled)
+    """Return the spatial force ``(n, f)`` of body ``i``'s origin in its parent's frame.
+
+    ``f' = E f``, ``n' = E n + p x f'`` with the placement ``E``, ``p`` of body ``i``.
+    """
+    e00, e01, e02 = E[i, 0, 0], E[i, 0, 1], E[i, 0, 2]
+    e10, e11, e12 = E[i, 1, 0], E[i, 1, 1], E[i, 1, 2]
+    e20, e21, e22 = E[i, 2, 0], E[i, 2, 1], E[i, 2, 2]
+    p0, p1, p2 = p[i, 0], p[i, 1], p[i, 2]
+    x0 = e00 * f0 + e01 * f1 + e02 * f2
+    x1 = e10 * f0 + e11 * f1 + e12 * f2
+    x2 = e20 * f0 + e21 * f1 + e22 * f2
+    y0 = p1 * x2 - p2 * x1
+    y1 = p2 * x0 - p0 * x2
+    y2 = p0 * x1 - p1 * x0
+    return (e00 * n0 + e01 * n1 + e02 * n2 + y0, e10 * n0 + e11 * n1 + e12 * n2 + y1,
+            e20 * n0 + e21 * n1 + e22 * n2 + y2, x0, x1, x2)
+
+
 @numba.njit(cache=True, nogil=True)
 def rnea_batch(C, Q, V, A, gravity, out):  # pragma: no cover (compiled)
     """Joint forces ``out`` (batch, n) of states ``Q, V, A`` (batch, n).
@@ -190,24 +210,11 @@ def rnea_batch(C, Q, V, A, gravity, out):  # pragma: no cover (compiled)
         # backward: each body's force plus its children's, projected on the joint
         n0 = n1 = n2 = f0 = f1 = f2 = 0.0
         for i in range(n - 1, -1, -1):
-            e00, e01, e02 = E[i, 0, 0], E[i, 0, 1], E[i, 0, 2]
-            e10, e11, e12 = E[i, 1, 0], E[i, 1, 1], E[i, 1, 2]
-            e20, e21, e22 = E[i, 2, 0], E[i, 2, 1], E[i, 2, 2]
-            p0, p1, p2 = p[i, 0], p[i, 1], p[i, 2]
             n0, n1, n2 = F[i, 0] + n0, F[i, 1] + n1, F[i, 2] + n2
             f0, f1, f2 = F[i, 3] + f0, F[i, 4] + f1, F[i, 5] + f2
             out[b, i] = (C[i, _SW] * n0 + C[i, _SW + 1] * n1 + C[i, _SW + 2] * n2
                          + C[i, _SV] * f0 + C[i, _SV + 1] * f1 + C[i, _SV + 2] * f2)
-            x0 = e00 * f0 + e01 * f1 + e02 * f2
-            x1 = e10 * f0 + e11 * f1 + e12 * f2
-            x2 = e20 * f0 + e21 * f1 + e22 * f2
-            y0 = p1 * x2 - p2 * x1
-            y1 = p2 * x0 - p0 * x2
-            y2 = p0 * x1 - p1 * x0
-            a0 = e00 * n0 + e01 * n1 + e02 * n2 + y0
-            a1 = e10 * n0 + e11 * n1 + e12 * n2 + y1
-            a2 = e20 * n0 + e21 * n1 + e22 * n2 + y2
-            n0, n1, n2, f0, f1, f2 = a0, a1, a2, x0, x1, x2
+            n0, n1, n2, f0, f1, f2 = _to_parent(E, p, i, n0, n1, n2, f0, f1, f2)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -263,20 +270,7 @@ def crba_batch(C, Q, out):  # pragma: no cover (compiled)
             f0, f1, f2 = m * t0 - y0, m * t1 - y1, m * t2 - y2
             out[b, i, i] = s0 * n0 + s1 * n1 + s2 * n2 + t0 * f0 + t1 * f1 + t2 * f2
             for j in range(i, 0, -1):  # carry the force to the base, one joint at a time
-                e00, e01, e02 = E[j, 0, 0], E[j, 0, 1], E[j, 0, 2]
-                e10, e11, e12 = E[j, 1, 0], E[j, 1, 1], E[j, 1, 2]
-                e20, e21, e22 = E[j, 2, 0], E[j, 2, 1], E[j, 2, 2]
-                p0, p1, p2 = p[j, 0], p[j, 1], p[j, 2]
-                x0 = e00 * f0 + e01 * f1 + e02 * f2
-                x1 = e10 * f0 + e11 * f1 + e12 * f2
-                x2 = e20 * f0 + e21 * f1 + e22 * f2
-                y0 = p1 * x2 - p2 * x1
-                y1 = p2 * x0 - p0 * x2
-                y2 = p0 * x1 - p1 * x0
-                a0 = e00 * n0 + e01 * n1 + e02 * n2 + y0
-                a1 = e10 * n0 + e11 * n1 + e12 * n2 + y1
-                a2 = e20 * n0 + e21 * n1 + e22 * n2 + y2
-                n0, n1, n2, f0, f1, f2 = a0, a1, a2, x0, x1, x2
+                n0, n1, n2, f0, f1, f2 = _to_parent(E, p, j, n0, n1, n2, f0, f1, f2)
                 k = j - 1
                 value = (C[k, _SW] * n0 + C[k, _SW + 1] * n1 + C[k, _SW + 2] * n2
                          + C[k, _SV] * f0 + C[k, _SV + 1] * f1 + C[k, _SV + 2] * f2)
