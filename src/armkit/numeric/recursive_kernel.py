@@ -88,6 +88,24 @@ def _placements(C, Q, b, E, p):  # pragma: no cover (compiled)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
+def _inertia_times(inertia, w0, w1, w2, v0, v1, v2):  # pragma: no cover (compiled)
+    """Return the spatial force ``I (w, v) = (J w + h x v, m v - h x w)``.
+
+    ``inertia`` is ``(m, h0, h1, h2, J00, J01, ..., J22)``: mass, first moment and
+    rotational inertia about the frame's origin.
+    """
+    m, h0, h1, h2, j00, j01, j02, j10, j11, j12, j20, j21, j22 = inertia
+    x0 = h1 * v2 - h2 * v1
+    x1 = h2 * v0 - h0 * v2
+    x2 = h0 * v1 - h1 * v0
+    y0 = h1 * w2 - h2 * w1
+    y1 = h2 * w0 - h0 * w2
+    y2 = h0 * w1 - h1 * w0
+    return (j00 * w0 + j01 * w1 + j02 * w2 + x0, j10 * w0 + j11 * w1 + j12 * w2 + x1,
+            j20 * w0 + j21 * w1 + j22 * w2 + x2, m * v0 - y0, m * v1 - y1, m * v2 - y2)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
 def _to_parent(E, p, i, n0, n1, n2, f0, f1, f2):  # pragma: no cover (compiled)
     """Return the spatial force ``(n, f)`` of body ``i``'s origin in its parent's frame.
 
@@ -171,31 +189,12 @@ def rnea_batch(C, Q, V, A, gravity, out):  # pragma: no cover (compiled)
             dv0 = dv0 + t0 * qdd + (k0 + l0) * qd
             dv1 = dv1 + t1 * qdd + (k1 + l1) * qd
             dv2 = dv2 + t2 * qdd + (k2 + l2) * qd
-            # f = I a + v x* (I v), I x = (J x_w + h x x_v, m x_v - h x x_w)
-            m, h0, h1, h2 = C[i, _M], C[i, _H], C[i, _H + 1], C[i, _H + 2]
-            j00, j01, j02 = C[i, _J], C[i, _J + 1], C[i, _J + 2]
-            j10, j11, j12 = C[i, _J + 3], C[i, _J + 4], C[i, _J + 5]
-            j20, j21, j22 = C[i, _J + 6], C[i, _J + 7], C[i, _J + 8]
-            x0 = h1 * v2 - h2 * v1
-            x1 = h2 * v0 - h0 * v2
-            x2 = h0 * v1 - h1 * v0
-            y0 = h1 * w2 - h2 * w1
-            y1 = h2 * w0 - h0 * w2
-            y2 = h0 * w1 - h1 * w0
-            an0 = j00 * w0 + j01 * w1 + j02 * w2 + x0
-            an1 = j10 * w0 + j11 * w1 + j12 * w2 + x1
-            an2 = j20 * w0 + j21 * w1 + j22 * w2 + x2
-            af0, af1, af2 = m * v0 - y0, m * v1 - y1, m * v2 - y2
-            x0 = h1 * dv2 - h2 * dv1
-            x1 = h2 * dv0 - h0 * dv2
-            x2 = h0 * dv1 - h1 * dv0
-            y0 = h1 * dw2 - h2 * dw1
-            y1 = h2 * dw0 - h0 * dw2
-            y2 = h0 * dw1 - h1 * dw0
-            n0 = j00 * dw0 + j01 * dw1 + j02 * dw2 + x0
-            n1 = j10 * dw0 + j11 * dw1 + j12 * dw2 + x1
-            n2 = j20 * dw0 + j21 * dw1 + j22 * dw2 + x2
-            f0, f1, f2 = m * dv0 - y0, m * dv1 - y1, m * dv2 - y2
+            # f = I a + v x* (I v)
+            inertia = (C[i, _M], C[i, _H], C[i, _H + 1], C[i, _H + 2],
+                       C[i, _J], C[i, _J + 1], C[i, _J + 2], C[i, _J + 3], C[i, _J + 4],
+                       C[i, _J + 5], C[i, _J + 6], C[i, _J + 7], C[i, _J + 8])
+            an0, an1, an2, af0, af1, af2 = _inertia_times(inertia, w0, w1, w2, v0, v1, v2)
+            n0, n1, n2, f0, f1, f2 = _inertia_times(inertia, dw0, dw1, dw2, dv0, dv1, dv2)
             x0 = w1 * an2 - w2 * an1
             x1 = w2 * an0 - w0 * an2
             x2 = w0 * an1 - w1 * an0
@@ -257,17 +256,10 @@ def crba_batch(C, Q, out):  # pragma: no cover (compiled)
         for i in range(n):
             s0, s1, s2 = C[i, _SW], C[i, _SW + 1], C[i, _SW + 2]
             t0, t1, t2 = C[i, _SV], C[i, _SV + 1], C[i, _SV + 2]
-            m = mass[i]
-            x0 = h[i, 1] * t2 - h[i, 2] * t1
-            x1 = h[i, 2] * t0 - h[i, 0] * t2
-            x2 = h[i, 0] * t1 - h[i, 1] * t0
-            y0 = h[i, 1] * s2 - h[i, 2] * s1
-            y1 = h[i, 2] * s0 - h[i, 0] * s2
-            y2 = h[i, 0] * s1 - h[i, 1] * s0
-            n0 = J[i, 0, 0] * s0 + J[i, 0, 1] * s1 + J[i, 0, 2] * s2 + x0
-            n1 = J[i, 1, 0] * s0 + J[i, 1, 1] * s1 + J[i, 1, 2] * s2 + x1
-            n2 = J[i, 2, 0] * s0 + J[i, 2, 1] * s1 + J[i, 2, 2] * s2 + x2
-            f0, f1, f2 = m * t0 - y0, m * t1 - y1, m * t2 - y2
+            composite = (mass[i], h[i, 0], h[i, 1], h[i, 2], J[i, 0, 0], J[i, 0, 1],
+                         J[i, 0, 2], J[i, 1, 0], J[i, 1, 1], J[i, 1, 2], J[i, 2, 0],
+                         J[i, 2, 1], J[i, 2, 2])
+            n0, n1, n2, f0, f1, f2 = _inertia_times(composite, s0, s1, s2, t0, t1, t2)
             out[b, i, i] = s0 * n0 + s1 * n1 + s2 * n2 + t0 * f0 + t1 * f1 + t2 * f2
             for j in range(i, 0, -1):  # carry the force to the base, one joint at a time
                 n0, n1, n2, f0, f1, f2 = _to_parent(E, p, j, n0, n1, n2, f0, f1, f2)
