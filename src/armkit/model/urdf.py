@@ -359,6 +359,7 @@ def urdf_robot(chain: UrdfChain, *, gravity: Sequence = (0, 0, -9.81), name: str
     ModelError
         With ``dynamics``, for a negative damping or friction (naming the joint).
     """
+    drive = urdf_drive(chain) if dynamics else None  # checked before the chain is built
     joints = [ChainJoint(cast(Literal["R", "P"], kind), _matrix(origin), IM(_matrix(axis).T),
                          name=joint_name)
               for (kind, origin, axis), joint_name in zip(chain.joints, chain.joint_names,
@@ -367,7 +368,6 @@ def urdf_robot(chain: UrdfChain, *, gravity: Sequence = (0, 0, -9.81), name: str
               for (mass, com, inertia), links in zip(chain.bodies, chain.folded, strict=True)]
     robot = spatial_chain(joints, bodies, tool=_matrix(chain.tool), gravity=gravity,
                           name=name or chain.name, form="urdf")
-    drive = urdf_drive(chain) if dynamics else None
     return replace(robot, notes=urdf_notes(chain, dynamics), drive=drive)
 
 
